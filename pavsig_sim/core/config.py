@@ -85,6 +85,10 @@ class LearnerConfig:
 
 #: Tile-coding layouts (see :mod:`pavsig_sim.learners.tiles`).
 FEATURE_LAYOUTS = ("per_joint", "conjunctive", "shoulder_only")
+#: The human model's hypotheses (see :mod:`pavsig_sim.operators.human`).
+CUE_POLICIES = ("every_cue", "refractory", "toward_cued_side")
+ANTICIPATIONS = ("pause", "slow", "none")
+RT_DISTRIBUTIONS = ("ex_gaussian", "fixed")
 
 
 @dataclass(frozen=True)
@@ -399,16 +403,78 @@ class HumanConfig:
     speed_mean_units: float = _f(
         40.0, "mean shoulder speed the person holds (speed units)", min=1.0
     )
-    speed_sd_units: float = _f(8.0, "motion-to-motion sd of that speed (speed units)", min=0.0)
+    speed_sd_units: float = _f(
+        8.0,
+        "leg-to-leg sd of that speed (speed units; drawn once per leg). Not measured: an "
+        "estimate of 20 % of the mean for a thumb-stick held by feel, 0-12 plausible; one "
+        "velocity bin is 4.2 units. The paper: the human's motion is 'less regular than "
+        "that of automated motion'",
+        min=0.0,
+    )
     pause_probability: float = _f(
-        0.3, "chance of a pause before an extreme, per leg", min=0.0, max=1.0
+        0.3,
+        "chance of anticipating an extreme, per leg (see human.anticipation; estimate: "
+        "'some of the motions' pause before the extreme in the paper's Fig. 4)",
+        min=0.0,
+        max=1.0,
     )
     pause_s: float = _f(0.4, "mean length of such a pause (s)", min=0.0)
-    miss_probability: float = _f(0.03, "chance a cue goes unnoticed", min=0.0, max=1.0)
+    miss_probability: float = _f(
+        0.03,
+        "chance a cue goes unnoticed (estimate: attentional lapses in sustained auditory "
+        "tasks, a few per cent; 0-0.05 plausible)",
+        min=0.0,
+        max=1.0,
+    )
     cue_repeat_s: float = _f(
         0.5, "a token that lasts this long re-triggers the cue (s)", min=0.0, min_open=True
     )
     start_delay_s: float = _f(0.5, "time before the person starts moving (s)", min=0.0)
+    # The model's hypotheses (issue 15): each a documented choice with its source; the
+    # defaults are the model as it was before, so its records stay byte for byte.
+    cue_policy: str = _f(
+        "every_cue",
+        "how the person uses a cue, which carries no side: every_cue = reverse on every cue "
+        "heard (the paper: the participant 'needed to rely completely on the feedback "
+        "system'); refractory = ignore a cue within human.refractory_s of the start of one's "
+        "own reversal (a cue then is taken to be about the wall just left; the psychological "
+        "refractory period after a response lasts a few hundred ms, Welford 1952, Pashler "
+        "1994); toward_cued_side = reverse only when the cue comes while moving toward the "
+        "side one was moving toward at the previous cue heard (a cue right after a turn, "
+        "heard moving away from the side last cued, is ignored; the first cue counts)",
+        choices=CUE_POLICIES,
+    )
+    refractory_s: float = _f(
+        0.4,
+        "refractory time of the refractory cue policy, from the start of one's reversal (s; "
+        "estimate from the psychological refractory period, 0.3-0.5 s; Pashler 1994)",
+        min=0.0,
+    )
+    anticipation: str = _f(
+        "pause",
+        "what the person does before the extreme they expect, timed from their previous leg "
+        "(the paper: 'the pauses before the extreme that some of the motions exhibit'): pause "
+        "= with human.pause_probability per leg, stop for an exponential human.pause_s at "
+        "0.5-0.9 of the previous leg's duration; slow = with the same probability and timing, "
+        "slow to human.slow_fraction of the held speed until the reversal; none = neither",
+        choices=ANTICIPATIONS,
+    )
+    slow_fraction: float = _f(
+        0.5,
+        "speed kept when slowing before an expected extreme, as a fraction of the held speed "
+        "(dimensionless; estimate, the paper shows no speeds)",
+        min=0.0,
+        min_open=True,
+        max=1.0,
+    )
+    reaction_distribution: str = _f(
+        "ex_gaussian",
+        "reaction time from cue onset to the start of the reversal: ex_gaussian = normal "
+        "plus exponential with human.reaction_time_s, reaction_sd_s, reaction_tau_s (the "
+        "usual fit of simple reaction times, Hohle 1965, Luce 1986); fixed = always "
+        "human.reaction_time_s (a contrast: no reaction-time spread)",
+        choices=RT_DISTRIBUTIONS,
+    )
 
 
 @dataclass(frozen=True)

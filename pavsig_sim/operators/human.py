@@ -1,18 +1,36 @@
 """A model of the paper's human participant: faces away, hears only the audio cue.
 
-- The person holds the thumb-stick so the shoulder moves at a speed drawn per leg (one leg =
-  one side-to-side sweep) from N(`speed_mean_units`, `speed_sd_units`).
-- A cue is heard at its audio onset (the trial runner schedules the onset `audio_delay_s` +
-  jitter after the token); with probability `miss_probability` it goes unnoticed. Otherwise the
-  person starts reversing after an ex-Gaussian reaction time (mean `reaction_time_s`, sd
-  `reaction_sd_s`, exponential part `reaction_tau_s`; RT figures as in simple auditory reaction
-  time studies, e.g. mean ~180 ms, sd ~45 ms).
+What the paper leaves open about the person is a set of explicit hypotheses, each a
+``human.*`` choice with its source in the key's documentation (``pavsig config keys``):
+
+- **speed**: the shoulder moves at a speed drawn per leg (one leg = one side-to-side sweep)
+  from N(`speed_mean_units`, `speed_sd_units`).
+- **hearing and reacting**: a cue is heard at its audio onset (the trial runner schedules it
+  `audio_delay_s` + jitter after the token); with probability `miss_probability` it goes
+  unnoticed. The person starts reversing after a reaction time: ex-Gaussian (mean
+  `reaction_time_s`, sd `reaction_sd_s`, exponential part `reaction_tau_s`; simple auditory
+  reaction times, mean ~180 ms, sd ~45 ms) or, with `reaction_distribution = "fixed"`, always
+  the mean.
+- **cue policy** (`cue_policy`): the cue carries no side. `every_cue` reverses on every cue
+  heard; `refractory` ignores a cue within `refractory_s` of the start of one's own reversal;
+  `toward_cued_side` reverses only on a cue heard while moving toward the side one was
+  moving toward at the previous cue heard (so the first cue after a turn, about the wall just
+  left, is ignored, and so is the first warning of the far wall when no such cue came).
+  Cues heard while already reacting or reversing are ignored under every policy.
+- **anticipation** (`anticipation`): with probability `pause_probability` per leg, at a point
+  drawn in 0.5-0.9 of the previous leg's duration ("pauses before the extreme", paper
+  Results), the person pauses (stick centred) for an exponential time of mean `pause_s`
+  (`pause`), or slows to `slow_fraction` of the held speed until the reversal (`slow`), or
+  neither (`none`).
 - A reversal sweeps the stick linearly from the old velocity to the new one over `reversal_s`.
-- With probability `pause_probability` per leg the person pauses (stick centred) for an
-  exponential time of mean `pause_s`, somewhere in the last part of the leg, judged from how long
-  their previous leg took ("pauses before extremes", paper Results).
 - One motion is a rightward leg then a leftward leg; it completes when the reversal back to the
   right begins.
+
+The defaults are the model as it was before these choices existed (every cue, pauses,
+ex-Gaussian), with the same random draws in the same order, so its records are unchanged.
+For each planned reversal the model keeps the reaction time and the time of the token whose
+cue caused it (`reaction_times_s`, `cue_token_times_s`), and counts misses and cues its
+policy ignored, for the trial's summary.
 """
 
 from __future__ import annotations
@@ -55,9 +73,13 @@ class HumanOperator:
         self._reverse_at: float | None = None
         self._ramp: tuple[float, float, float, float] | None = None  # t0, t1, v0, v1
         self._pause: tuple[float, float] | None = None
+        self._slow_from: float | None = None
         self._plan_pause()
         self.reaction_times_s: list[float] = []  # cue onset -> reversal start, for tests/records
+        self.cue_token_times_s: list[float] = []  # the token behind each planned reversal
         self.misses = 0
+        self.ignored_cues = 0  # cues the cue policy set aside
+        self._last_cue_heading: int | None = None  # toward_cued_side: heading at the last cue
 
     def _draw_speed(self) -> float:
         c = self._cfg
@@ -68,24 +90,46 @@ class HumanOperator:
         )
 
     def _plan_pause(self) -> None:
+        """Plan this leg's anticipation of its extreme (a pause, or slowing), if any."""
         c = self._cfg
-        self._pause = None
+        self._pause = self._slow_from = None
+        if c.anticipation == "none":
+            return
         if self._rng.random() < c.pause_probability and self._last_leg_s is not None:
             start = self._leg_start_s + self._last_leg_s * self._rng.uniform(0.5, 0.9)
-            self._pause = (start, start + self._rng.exponential(c.pause_s))
+            if c.anticipation == "pause":
+                self._pause = (start, start + self._rng.exponential(c.pause_s))
+            else:
+                self._slow_from = start
 
     def perceive(self, t_s: float, token: Token) -> None:
-        """Hear a cue onset at `t_s`; plan a reversal after a reaction time (or miss it)."""
+        """Hear a cue onset at `t_s`; plan a reversal after a reaction time, or miss it, or
+        set it aside by the cue policy."""
         if self._reverse_at is not None or self._ramp is not None or t_s < self._leg_start_s:
             return  # already reacting, or the cue came during a reversal
-        if self._rng.random() < self._cfg.miss_probability:
+        c = self._cfg
+        if self._rng.random() < c.miss_probability:
             self.misses += 1
             return
-        c = self._cfg
-        self._reverse_at = t_s + ex_gaussian(
-            self._rng, c.reaction_time_s, c.reaction_sd_s, c.reaction_tau_s
-        )
+        if (
+            c.cue_policy == "refractory"
+            and self._last_leg_s is not None  # the trial's first leg began with no reversal
+            and t_s - self._leg_start_s < c.refractory_s
+        ):
+            self.ignored_cues += 1
+            return
+        if c.cue_policy == "toward_cued_side":
+            last, self._last_cue_heading = self._last_cue_heading, self.direction
+            if last is not None and last != self.direction:
+                self.ignored_cues += 1
+                return
+        if c.reaction_distribution == "fixed":
+            rt = max(c.reaction_time_s, MIN_REACTION_S)
+        else:
+            rt = ex_gaussian(self._rng, c.reaction_time_s, c.reaction_sd_s, c.reaction_tau_s)
+        self._reverse_at = t_s + rt
         self.reaction_times_s.append(self._reverse_at - t_s)
+        self.cue_token_times_s.append(token.t_s)
 
     @property
     def state(self) -> str:
@@ -124,6 +168,9 @@ class HumanOperator:
         elif self._pause is not None and self._pause[0] <= t_s < self._pause[1]:
             v = 0.0
             state = "pause"
+        elif self._slow_from is not None and t_s >= self._slow_from:
+            v = self.direction * self._speed * c.slow_fraction
+            state = "slow"
         else:
             v = self.direction * self._speed
         self._velocity = v
