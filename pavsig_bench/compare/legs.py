@@ -135,6 +135,31 @@ def reversals(pos: np.ndarray, hysteresis_ticks: float) -> list[tuple[int, int]]
     return out
 
 
+def leg_spans(
+    pos: np.ndarray, hysteresis_ticks: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(extreme tick, direction, start, end) of each completed leg of a shoulder-position
+    series (ticks), from :func:`reversals`. Leg k covers ticks [start_k, end_k): from the
+    previous reversal's confirmation (where the detector knew the sweep had turned) to its
+    own, so events a tick after the extreme (a contact read late, encoder noise at the wall)
+    still belong to the leg that caused them."""
+    pos = np.asarray(pos, dtype=float)
+    n = len(pos)
+    revs = reversals(pos, hysteresis_ticks)
+    m = len(revs)
+    ext_idx = np.array([e for e, _ in revs], dtype=np.int64)
+    dirs = np.array([d for _, d in revs], dtype=np.int64)
+    confirm = np.empty(m, dtype=np.int64)
+    for k, (e, d) in enumerate(revs):
+        nxt = revs[k + 1][0] if k + 1 < m else n
+        seg = pos[e:nxt]
+        back = np.flatnonzero(d * (pos[e] - seg) >= hysteresis_ticks)
+        confirm[k] = e + (int(back[0]) if back.size else len(seg) - 1)
+    start = np.concatenate([[0], confirm[:-1]]) if m else np.zeros(0, dtype=np.int64)
+    end = confirm + 1 if m else np.zeros(0, dtype=np.int64)
+    return ext_idx, dirs, start.astype(np.int64), end
+
+
 def record_direction_rule(record: Record) -> DirectionOfMotion:
     """The direction rule of the configuration that made `record` (defaults where absent)."""
     sig = record.meta.get("config", {}).get("signalling", {})
@@ -161,7 +186,8 @@ def leg_table(
     t = c["t_s"]
     n = len(pos)
     have = available_columns(record)
-    revs = reversals(pos, hysteresis_ticks)
+    ext_idx, dirs, start, end = leg_spans(pos, hysteresis_ticks)
+    m = len(ext_idx)
     contact = c["contact"] if "contact" in have else np.zeros(n, dtype=np.int64)
     cont_on = rising_edges(contact)
     tok_on = rising_edges(c["token"]) if "token" in have else np.zeros(0, dtype=np.int64)
@@ -170,21 +196,6 @@ def leg_table(
     # "Moving" as the signaller's direction rule has it (the record's own, by default).
     rule = direction_rule or record_direction_rule(record)
     is_moving = rule.moving(c["shoulder_speed_units"])
-
-    # Leg k covers ticks [start_k, end_k): from the previous reversal's confirmation (where the
-    # detector knew the sweep had turned) to its own, so events a tick after the extreme (a
-    # contact read late, encoder noise at the wall) still belong to the leg that caused them.
-    m = len(revs)
-    ext_idx = np.array([e for e, _ in revs], dtype=np.int64)
-    dirs = np.array([d for _, d in revs], dtype=np.int64)
-    confirm = np.empty(m, dtype=np.int64)
-    for k, (e, d) in enumerate(revs):
-        nxt = revs[k + 1][0] if k + 1 < m else n
-        seg = pos[e:nxt]
-        back = np.flatnonzero(d * (pos[e] - seg) >= hysteresis_ticks)
-        confirm[k] = e + (int(back[0]) if back.size else len(seg) - 1)
-    start = np.concatenate([[0], confirm[:-1]]) if m else np.zeros(0, dtype=np.int64)
-    end = confirm + 1 if m else np.zeros(0, dtype=np.int64)
 
     # Walls: where contacts begin, per side (side = direction of the leg holding the onset).
     leg_of_contact = np.searchsorted(end, cont_on, side="right") if m else np.zeros(0, int)

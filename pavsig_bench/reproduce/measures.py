@@ -1,0 +1,271 @@
+"""The claims' measures, one value per trial, from a record (as defined in claims.toml).
+
+:func:`approaches` cuts a record into legs and holds, per leg, what the claims and the paper's
+views look at: the stop, the approach peak of the signalling and the visited-state prediction,
+the touch (if any) and whether a prediction token came before it. :func:`measure` turns that
+into the named measures of ``claims.toml`` (plus descriptive ones for the report: tokens,
+spurious tokens, leg durations, pauses). Every count is of touches (core.rules.EventLog).
+
+Legs come from the shoulder position alone (:func:`pavsig_bench.compare.legs.leg_spans`, a
+hysteresis of one position bin), so the direction rule, read noise and pauses do not split
+them; the same record gives the same legs whichever rule made it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pavsig_bench.compare.legs import leg_spans
+from pavsig_sim.core.config import Config, SignallingConfig
+from pavsig_sim.core.records import Record
+from pavsig_sim.core.rules import EventLog, TouchRule, rising_edges
+
+HYSTERESIS_TICKS = 64  # one shoulder-position bin (2045 ticks / 32): the learner's resolution
+PAUSE_MIN_S = 0.1  # a kinematic pause: at least this long nearly still...
+SIDES = {"right": 1, "left": -1}
+#: Measures whose values are counts, and fractions (their intervals stay in their range).
+COUNTS = ("touches", "warmup_touches", "late_touches", "warmup_touches_per_side")
+FRACTIONS = ("unwarned_fraction", "spike_fraction", "retract_fraction", "creep_fraction")
+#: Every measure a claim may name, in claims.toml's order (tests check the two agree).
+CLAIM_MEASURES = (
+    *COUNTS[:3], "warmup_touches_per_side", "approach_decay_signal", "approach_decay_visited",
+    "decay_signal_minus_visited", *FRACTIONS, "stop_spread_ticks",
+)  # fmt: skip
+#: Descriptive measures for the report's tables (not judged).
+DESCRIPTIVE = (
+    "prediction_tokens", "spurious_tokens", "tokens_per_motion", "sim_time_s",
+    "leg_duration_s", "leg_duration_cv", "pause_fraction", "stretches",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Approaches:
+    """Per completed leg of one record (arrays of equal length, one entry per leg)."""
+
+    start: np.ndarray  # first tick index of the leg
+    stop: np.ndarray  # tick index of its extreme
+    direction: np.ndarray  # +1 toward the right wall, -1 toward the left
+    stop_ticks: np.ndarray  # shoulder position at the extreme
+    motion: np.ndarray  # motion index at the extreme
+    peak_signal: np.ndarray  # approach peak of the signalling prediction (NaN: no approach)
+    peak_signal_tick: np.ndarray  # where it was (-1: none)
+    peak_visited: np.ndarray  # approach peak of the visited-state prediction
+    touch: np.ndarray  # tick index of the touch onset in the leg, -1 if untouched
+    warned: np.ndarray  # a prediction token began on the approach before the touch / stop
+    touch_ticks: np.ndarray  # all touch onsets of the record (tick indices)
+    touch_motions: np.ndarray
+    touch_sides: tuple[str, ...]
+    token_ticks: np.ndarray  # prediction-token onsets (tick indices)
+
+    @property
+    def touched(self) -> np.ndarray:
+        """Which legs touched their wall."""
+        return self.touch >= 0
+
+    def side(self, d: int) -> np.ndarray:
+        """Indices of the legs heading for wall `d` (+1 right, -1 left), in order."""
+        return np.flatnonzero(self.direction == d)
+
+
+def touch_rule(record: Record) -> TouchRule:
+    """The touch rule of the configuration that made `record`."""
+    t = record.meta.get("config", {}).get("touches", {})
+    default = TouchRule()
+    return TouchRule(
+        int(t.get("separation_ticks", default.separation_ticks)),
+        float(t.get("separation_s", default.separation_s)),
+    )
+
+
+def approaches(record: Record) -> Approaches:
+    """The legs of `record` with their approach peaks, touches and warnings (module doc)."""
+    c = record.columns
+    pos = c["shoulder_ticks"].astype(float)
+    n = len(pos)
+    ext, dirs, start, end = leg_spans(pos, HYSTERESIS_TICKS)
+    log = EventLog.from_columns(c, touch_rule(record))
+    t = c["t_s"]
+    touch_ticks = np.searchsorted(t, np.asarray(log.touch_times_s, dtype=float)).astype(np.int64)
+    tok = rising_edges(c["token"])
+    tok = tok[c["token_source"][tok] == "prediction"]
+    m = len(ext)
+    touch = np.full(m, -1, dtype=np.int64)
+    for k, side in zip(touch_ticks.tolist(), log.touch_sides, strict=True):
+        d = SIDES.get(side)
+        same = np.flatnonzero(dirs == d) if d is not None else np.arange(m)
+        if same.size == 0:
+            continue
+        inside = same[(start[same] <= k) & (k < end[same])]
+        leg = int(inside[0]) if inside.size else int(same[np.argmin(np.abs(ext[same] - k))])
+        if touch[leg] < 0:
+            touch[leg] = k
+    norm = c["shoulder_pos_norm"]
+    sig, vis = c["pred_signal"], c["pred_visited"]
+    peak_s = np.full(m, np.nan)
+    peak_v = np.full(m, np.nan)
+    peak_at = np.full(m, -1, dtype=np.int64)
+    warned = np.zeros(m, dtype=bool)
+    for k in range(m):
+        a = int(start[k])
+        b = int(touch[k]) if touch[k] >= 0 else int(ext[k]) + 1  # up to the touch or the stop
+        b = max(min(b, n), a)
+        toward = np.flatnonzero((norm[a:b] - 0.5) * dirs[k] > 0)
+        if toward.size:
+            idx = a + toward
+            j = int(np.argmax(sig[idx]))
+            peak_s[k], peak_at[k] = float(sig[idx][j]), int(idx[j])
+            peak_v[k] = float(np.max(vis[idx]))
+        warned[k] = bool(np.any((tok >= a) & (tok < b)))
+    return Approaches(
+        start=start, stop=ext, direction=dirs, stop_ticks=pos[ext].astype(np.int64),
+        motion=c["motion"][ext] if m else np.zeros(0, dtype=np.int64),
+        peak_signal=peak_s, peak_signal_tick=peak_at, peak_visited=peak_v, touch=touch,
+        warned=warned, touch_ticks=touch_ticks,
+        touch_motions=np.asarray(log.touch_motions, dtype=np.int64),
+        touch_sides=tuple(log.touch_sides), token_ticks=tok,
+    )  # fmt: skip
+
+
+def stretches(ap: Approaches) -> list[tuple[int, np.ndarray]]:
+    """(wall, leg indices) of every stretch: a run of >= 3 consecutive approaches to one wall
+    from the first approach after a touch of it, untouched except possibly the last."""
+    out: list[tuple[int, np.ndarray]] = []
+    for d in (1, -1):
+        legs = ap.side(d)
+        touched = ap.touched[legs]
+        hits = np.flatnonzero(touched)
+        for h0, h1 in zip(hits, [*hits[1:], len(legs) - 1], strict=True):
+            run = legs[h0 + 1 : h1 + 1]  # after the touch, through the next touch (or the end)
+            if len(run) >= 3:
+                out.append((d, run))
+    return out
+
+
+def _ratio(last: float, first: float) -> float:
+    """last / first of two approach peaks; NaN when the first is not positive."""
+    if not (first > 0.0) or math.isnan(last):
+        return math.nan
+    return last / first
+
+
+def _fraction(flags: list[bool]) -> float:
+    return float(np.mean(flags)) if flags else math.nan
+
+
+def measure(record: Record, warmup_motions: int) -> dict[str, float]:
+    """Every measure of claims.toml (and the descriptive ones) for one record."""
+    ap = approaches(record)
+    c = record.columns
+    w = warmup_motions
+    tm, sides = ap.touch_motions, ap.touch_sides
+    walls = np.array([s in SIDES for s in sides], dtype=bool)
+    out: dict[str, float] = {
+        "touches": float(len(tm)),
+        "warmup_touches": float(np.sum(tm < w)),
+        "late_touches": float(np.sum(tm >= w)),
+        "warmup_touches_per_side": float(np.sum((tm < w) & walls)) / 2.0,
+    }
+    late = ap.motion >= w
+    runs = stretches(ap)
+    sig = [_ratio(ap.peak_signal[r[-1]], ap.peak_signal[r[0]]) for _, r in runs]
+    vis = [_ratio(ap.peak_visited[r[-1]], ap.peak_visited[r[0]]) for _, r in runs]
+    both = [(s, v) for s, v in zip(sig, vis, strict=True) if not (math.isnan(s) or math.isnan(v))]
+    out["approach_decay_signal"] = float(np.median([s for s, _ in both])) if both else math.nan
+    out["approach_decay_visited"] = float(np.median([v for _, v in both])) if both else math.nan
+    out["decay_signal_minus_visited"] = out["approach_decay_signal"] - out["approach_decay_visited"]
+    out["stretches"] = float(len(both))
+
+    unwarned, spikes, retracts, creeps = [], [], [], []
+    spread = []
+    for d in (1, -1):
+        legs = ap.side(d)
+        for i, leg in enumerate(legs):
+            if not (ap.touched[leg] and late[leg]):
+                continue
+            unwarned.append(not ap.warned[leg])
+            if i + 1 < len(legs):
+                nxt = legs[i + 1]
+                if not (math.isnan(ap.peak_signal[nxt]) or math.isnan(ap.peak_signal[leg])):
+                    spikes.append(bool(ap.peak_signal[nxt] > ap.peak_signal[leg]))
+                if i > 0 and not ap.touched[legs[i - 1]] and not ap.touched[nxt]:
+                    moved = ap.stop_ticks[nxt] - ap.stop_ticks[legs[i - 1]]
+                    retracts.append(bool(d * moved < 0))
+        free = legs[late[legs] & ~ap.touched[legs]]
+        if free.size >= 2:
+            spread.append(float(np.std(ap.stop_ticks[free], ddof=1)))
+    for d, run in runs:
+        free = run[~ap.touched[run]]
+        if ap.motion[run[0]] >= w and free.size >= 2:
+            creeps.append(bool(d * (ap.stop_ticks[free[-1]] - ap.stop_ticks[free[0]]) > 0))
+    out["unwarned_fraction"] = _fraction(unwarned)
+    out["spike_fraction"] = _fraction(spikes)
+    out["retract_fraction"] = _fraction(retracts)
+    out["creep_fraction"] = _fraction(creeps)
+    out["stop_spread_ticks"] = float(np.mean(spread)) if len(spread) == 2 else math.nan
+    out.update(_descriptive(record, ap))
+    return out
+
+
+def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
+    """Tokens, spurious tokens, leg durations and pauses: the report's motion statistics."""
+    c = record.columns
+    t = c["t_s"]
+    s = record.summary or {}
+    motions = max(int(s.get("motions", 0)), 1)
+    tok = ap.token_ticks
+    # A spurious token: fired in the half of the workspace the arm was leaving (the wall ahead
+    # is the far one), read from the leg that holds it.
+    leg_of = np.searchsorted(ap.start, tok, side="right") - 1
+    ok = leg_of >= 0
+    d = np.where(ok, ap.direction[np.clip(leg_of, 0, None)], 0)
+    spurious = int(np.sum(ok & ((c["shoulder_pos_norm"][tok] - 0.5) * d < 0)))
+    durations = np.diff(t[ap.stop]) if len(ap.stop) > 1 else np.zeros(0)
+    still = _still_units(record)
+    pauses = []
+    for k in range(len(ap.stop)):
+        a, e = int(ap.start[k]), int(ap.stop[k])
+        # Ticks of the approach more than one bin short of the stop: a stop at the wall or at
+        # the reversal itself is not a pause before the extreme.
+        far = np.abs(c["shoulder_ticks"][a:e] - ap.stop_ticks[k]) > HYSTERESIS_TICKS
+        slow = (np.abs(c["shoulder_speed_units"][a:e]) <= still) & far
+        pauses.append(_longest_run_s(t[a:e], slow) >= PAUSE_MIN_S)
+    return {
+        "prediction_tokens": float(len(tok)),
+        "spurious_tokens": float(spurious),
+        "tokens_per_motion": float(len(tok)) / motions,
+        "sim_time_s": float(s.get("sim_time_s", t[-1] - t[0] if len(t) else 0.0)),
+        "leg_duration_s": float(np.median(durations)) if durations.size else math.nan,
+        "leg_duration_cv": (
+            float(np.std(durations) / np.mean(durations)) if durations.size > 1 else math.nan
+        ),
+        "pause_fraction": _fraction(pauses),
+    }
+
+
+def _still_units(record: Record) -> int:
+    """The speed (units) at or below which the arm counts as still (signalling's dead band)."""
+    sig = record.meta.get("config", {}).get("signalling", {})
+    return int(sig.get("still_speed_units", SignallingConfig().still_speed_units))
+
+
+def _longest_run_s(t: np.ndarray, flag: np.ndarray) -> float:
+    """The longest stretch of time (s) over which `flag` holds on consecutive ticks."""
+    if not flag.any():
+        return 0.0
+    f = np.concatenate([[False], flag, [False]])
+    edges = np.flatnonzero(np.diff(f.astype(np.int8)))
+    best = 0.0
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        best = max(best, float(t[b - 1] - t[a]))
+    return best
+
+
+def memory_meta(cfg: Config) -> dict[str, Any]:
+    """The meta a record kept in memory needs for :func:`measure` (its configuration)."""
+    from pavsig_sim.core.config import to_dict
+
+    return {"config": to_dict(cfg), "seed": cfg.seed}
