@@ -24,8 +24,8 @@ TIME = axis_label("time", "s")
 SHOULDER = axis_label("shoulder position", "ticks")
 RECORD_FIGURES = ("contacts", "stops", "prediction", "zoom_contact")
 REPRODUCE_FIGURES = (
-    "fig1_contacts", "fig2_stops", "fig3a_contacts", "fig3bc_stops", "fig4a_contacts",
-    "fig4bc_stops", "figS1_zoom",
+    "fig1_touches", "fig2_stops", "fig3a_touches", "fig3bc_stops", "fig4a_touches",
+    "fig4bc_stops", "figS1_zoom", "onset_touches",
 )  # fmt: skip
 
 
@@ -160,11 +160,60 @@ def _panel_title(label: str, rec: Record) -> str:
     return f"{label}, seed {rec.meta.get('seed')} ({where})"
 
 
+def touch_raster(ax: Any, records: Sequence[Record]) -> None:
+    """Touches (long ticks) and prediction-token onsets (short ticks) over motions, one row
+    per trial (the paper's Figs 1, 3a and 4a, with touches: physical contact episodes)."""
+    from pavsig_bench.reproduce.measures import approaches
+
+    for row, rec in enumerate(records):
+        phase = motion_phase(rec)
+        ap = approaches(rec)
+        ax.vlines(phase[ap.token_ticks], row - 0.15, row + 0.15,
+                  color=COLOURS["prediction_token"], lw=0.8, label="prediction token")  # fmt: skip
+        ax.vlines(phase[ap.touch_ticks], row - 0.4, row + 0.4, color=COLOURS["contact"],
+                  lw=1.6, label="touch")  # fmt: skip
+    ax.set_yticks(range(len(records)))
+    ax.set_yticklabels([f"seed {r.meta.get('seed')}" for r in records], fontsize="x-small")
+    ax.set_ylim(-0.6, len(records) - 0.4)
+    ax.set_xlabel(MOTION)
+
+
+def approach_panels(a1: Any, a2: Any, record: Record, warmup: int, title: str = "") -> None:
+    """Top: the shoulder at each motion stop against motion, the touches and the contact
+    envelope; bottom: the signalling prediction at each approach peak and at each
+    prediction-token onset, with the threshold, so its decay between touches shows."""
+    from pavsig_bench.reproduce.measures import approaches
+
+    c = record.columns
+    ap = approaches(record)
+    for d, side in ((1, "right"), (-1, "left")):
+        m = ap.direction == d
+        a1.plot(ap.motion[m], ap.stop_ticks[m], ".", color=COLOURS[side], label=f"{side} stops")
+        a2.plot(ap.motion[m], ap.peak_signal[m], ".", color=COLOURS[side],
+                label=f"{side} approach peaks")  # fmt: skip
+    for pos in contact_envelope(record).values():
+        a1.axhline(pos, ls="--", color=COLOURS["envelope"], lw=0.8, label="contact envelope")
+    t = ap.touch_ticks
+    a1.plot(c["motion"][t], c["shoulder_ticks"][t], "D", color=COLOURS["contact"], ms=5,
+            label="touch")  # fmt: skip
+    a2.plot(c["motion"][ap.token_ticks], c["pred_signal"][ap.token_ticks], "x",
+            color=COLOURS["prediction_token"], ms=3, label="at a prediction token")  # fmt: skip
+    for ax in (a1, a2):
+        ax.axvline(warmup, color=COLOURS["envelope"], lw=0.6, ls=":", label="end of warm-up")
+    a1.set_ylabel(axis_label("shoulder at stops", "ticks"))
+    if title:
+        a1.set_title(title, fontsize="medium")
+    _threshold_line(a2, _threshold(record))
+    a2.set_ylabel(axis_label("signalling prediction", "counts"))
+    a2.set_xlabel(MOTION)
+
+
 def reproduce_figure_set(
-    records: dict[str, list[Record]], labels: dict[str, str]
+    records: dict[str, list[Record]], labels: dict[str, str], warmup: int = 5
 ) -> dict[str, Any]:
     """Figures like the paper's Figs 1-4 and S1 from the reproduction's records, conditions
-    in protocol order (`labels` is in that order) in every figure."""
+    in protocol order (`labels` is in that order) in every figure: touches and tokens over
+    motions for every condition, stops and approach peaks, the zoom before a touch."""
     order = list(labels)
     figs: dict[str, Any] = {}
 
@@ -172,18 +221,18 @@ def reproduce_figure_set(
         return [n for n in sorted(names, key=order.index) if records.get(n)]
 
     def raster_fig(names: list[str], stem: str, title: str) -> None:
-        shown = present(names)
+        shown = present([n for n in names if n in labels])
         if not shown:
             return
         rows = sum(len(records[n]) for n in shown)
-        fig = figure(9.0, 1.4 + 0.45 * rows)
+        fig = figure(9.0, 1.4 + 0.32 * rows + 0.3 * len(shown))
         axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
         for ax, name in zip(axes, shown, strict=True):
-            raster(ax, records[name])
-            ax.set_ylabel(labels[name], rotation=0, ha="right", va="center", fontsize="small")
+            touch_raster(ax, records[name])
+            ax.set_title(labels[name], fontsize="small", loc="left")
         for ax in axes[:-1]:
             ax.set_xlabel("")
-        fig.suptitle(f"{title}: every trial's seed, per condition", fontsize="medium")
+        fig.suptitle(f"{title}: touches and prediction tokens of every trial", fontsize="medium")
         legend(fig)
         figs[stem] = fig
 
@@ -191,21 +240,23 @@ def reproduce_figure_set(
         shown = present(names)
         if not shown:
             return
-        fig = figure(6.0 * len(shown) + 2.0, 6.5)
+        fig = figure(6.0 * len(shown) + 2.5, 6.5)
         axes = fig.subplots(2, len(shown), squeeze=False, sharex="col")
         for col, name in enumerate(shown):
             rec = records[name][0]
-            stops_panels(axes[0, col], axes[1, col], rec, _panel_title(labels[name], rec))
-        fig.suptitle(f"{title}: motion stops of each condition's first seed", fontsize="medium")
+            approach_panels(axes[0, col], axes[1, col], rec, warmup, _panel_title(labels[name], rec))
+        fig.suptitle(f"{title}: stops and approach peaks of each condition's first seed",
+                     fontsize="medium")  # fmt: skip
         legend(fig)
         figs[stem] = fig
 
-    raster_fig(["auto-td0", "auto-td09", "auto-gtd"], "fig1_contacts", "automotion")
+    raster_fig(["auto-td0", "auto-td09", "auto-gtd"], "fig1_touches", "automotion")
     stops_fig(["auto-td09", "auto-gtd"], "fig2_stops", "automotion")
-    raster_fig(["auto-td09", "auto-la1", "auto-la2"], "fig3a_contacts", "automotion, look-ahead")
+    raster_fig(["auto-td09", "auto-la1", "auto-la2"], "fig3a_touches", "automotion, look-ahead")
     stops_fig(["auto-la1", "auto-la2"], "fig3bc_stops", "automotion, look-ahead")
-    raster_fig(["human-td09", "human-la2", "human-la4"], "fig4a_contacts", "human model")
+    raster_fig(["human-td09", "human-la2", "human-la4"], "fig4a_touches", "human model")
     stops_fig(["human-la2", "human-la4"], "fig4bc_stops", "human model")
+    raster_fig(["human-la2", "human-la2-onset300"], "onset_touches", "human model, audio onset")
     if records.get("auto-td09"):
         rec = records["auto-td09"][0]
         fig, a1, a2 = _two_panels()
@@ -221,6 +272,7 @@ def reproduce_figures(
     labels: dict[str, str],
     out_dir: str | Path,
     fmt: str = "png",
+    warmup: int = 5,
 ) -> list[Path]:
     """Write the reproduction's figures into `out_dir`; return their paths."""
-    return save_all(reproduce_figure_set(records, labels), Path(out_dir), fmt)
+    return save_all(reproduce_figure_set(records, labels, warmup), Path(out_dir), fmt)

@@ -1,4 +1,5 @@
-"""`pavsig reproduce`: the paper's protocol, figures, and a claim-by-claim REPORT.md."""
+"""`pavsig reproduce`: the paper's protocol, figures, and a claim-by-claim REPORT.md; with
+`--robustness`, every claim over what the paper leaves unstated (ROBUSTNESS.md)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from pavsig_bench.commands.options import (
     number,
 )
 from pavsig_bench.errors import interrupted, user_errors
-from pavsig_sim.core.config import load_config
+from pavsig_sim.core.config import ConfigError, load_config
 
 
 @user_errors
@@ -29,7 +30,26 @@ def reproduce(
     out: Path = typer.Option(
         ..., "--out", metavar="DIR", help="Result folder (records, figures, REPORT.md)."
     ),
-    quick: bool = typer.Option(False, "--quick", help="Fewer trials and motions (< 1 min)."),
+    quick: bool = typer.Option(
+        False, "--quick", help="Fewer trials and motions; its verdicts are indicative only."
+    ),
+    paper_n: bool = typer.Option(
+        False, "--paper-n", help="The paper's trial counts: 5 automotion, 3 human per condition."
+    ),
+    trials: int | None = typer.Option(
+        None, "--trials", metavar="N", callback=number(1),
+        help="Trials per condition (default: the claims file's 10); with --robustness, seeds "
+        "per setting (default 3).",
+    ),  # fmt: skip
+    robustness: bool = typer.Option(
+        False, "--robustness",
+        help="Judge every claim over one-at-a-time ranges and a Latin-hypercube sample of the "
+        "unstated parameters, and the human model's hypotheses (ROBUSTNESS.md).",
+    ),  # fmt: skip
+    samples: int | None = typer.Option(
+        None, "--samples", metavar="N", callback=number(1),
+        help="With --robustness: Latin-hypercube settings (default: the claims file's 200).",
+    ),  # fmt: skip
     config: Path | None = OPT_CONFIG,
     set_: list[str] = OPT_SET,
     jobs: int | None = OPT_JOBS,
@@ -49,43 +69,52 @@ def reproduce(
     quiet: bool = OPT_QUIET,
     json_: bool = OPT_JSON,
 ) -> None:
-    """Run the paper's automotion and human conditions and judge each claim; re-running the
-    same command resumes an interrupted run."""
-    from pavsig_bench import reproduce as rp
+    """Run the paper's automotion and human conditions and judge each pre-registered claim
+    from its interval; re-running the same command resumes an interrupted run."""
     from pavsig_bench.figstyle import check_format
     from pavsig_bench.outputs import check_apart
     from pavsig_bench.sweep import make_executor
 
     check_format(fmt)
+    if paper_n and (quick or trials is not None):
+        raise ConfigError("--paper-n", "alone (not with --quick or --trials)", "both given")
+    if samples is not None and not robustness:
+        raise ConfigError("--samples", "only with --robustness", samples)
+    if robustness and paper_n:
+        raise ConfigError("--paper-n", "not with --robustness", "both given")
     base = load_config(config, set_)
     if config is not None:
         check_apart(out, [config])
     pool = make_executor(executor, jobs, address, connect_timeout_s)
     try:
-        done = rp.reproduce(
-            base, out, pool, quick=quick, base_seed=seed, progress=not quiet, fmt=fmt,
-            force=force,
-        )  # fmt: skip
+        if robustness:
+            from pavsig_bench.reproduce.robustness import robustness as run_robustness
+
+            done = run_robustness(
+                base, out, pool, quick=quick, seeds=trials, samples=samples, base_seed=seed,
+                progress=not quiet, fmt=fmt, force=force,
+            )  # fmt: skip
+        else:
+            from pavsig_bench.reproduce import reproduce as run_reproduce
+
+            done = run_reproduce(
+                base, out, pool, quick=quick, paper_n=paper_n, trials=trials, base_seed=seed,
+                progress=not quiet, fmt=fmt, force=force,
+            )  # fmt: skip
     except KeyboardInterrupt:
         raise interrupted(out) from None
     finally:
         pool.close()
-    held = sum(c.holds for c in done.claims)
     if json_:
-        print(json.dumps({
-            "report": str(done.report),
-            "figures": [str(p) for p in done.figures],
-            "claims": [{"claim": c.claim, "holds": c.holds, "measured": c.measured}
-                       for c in done.claims],
-            "trials": done.outcome.total, "ran": done.outcome.ran,
-            "failed": done.outcome.failed,
-        }, sort_keys=True))  # fmt: skip
+        print(json.dumps(
+            {**done.json, "report": str(done.report), "figures": [str(p) for p in done.figures],
+             "trials": done.outcome.total, "ran": done.outcome.ran,
+             "failed": done.outcome.failed},
+            sort_keys=True,
+        ))  # fmt: skip
         return
     if not quiet:
-        print(
-            f"{held} of {len(done.claims)} claims hold in simulation; see {done.report}",
-            file=sys.stderr,
-        )
+        print(done.summary_line, file=sys.stderr)
     print(done.report)
 
 

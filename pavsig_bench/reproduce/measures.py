@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from pavsig_bench.compare.legs import leg_spans
+from pavsig_bench.compare.legs import leg_spans, record_direction_rule
 from pavsig_sim.core.config import Config, SignallingConfig
 from pavsig_sim.core.records import Record
 from pavsig_sim.core.rules import EventLog, TouchRule, rising_edges
@@ -35,10 +35,12 @@ CLAIM_MEASURES = (
     *COUNTS[:3], "warmup_touches_per_side", "approach_decay_signal", "approach_decay_visited",
     "decay_signal_minus_visited", *FRACTIONS, "stop_spread_ticks",
 )  # fmt: skip
-#: Descriptive measures for the report's tables (not judged).
+#: Descriptive measures for the report's tables and mechanism notes (not judged).
 DESCRIPTIVE = (
     "prediction_tokens", "spurious_tokens", "tokens_per_motion", "sim_time_s",
-    "leg_duration_s", "leg_duration_cv", "pause_fraction", "stretches",
+    "leg_duration_s", "leg_duration_cv", "pause_fraction", "stretches", "overshoot_ticks",
+    "contact_learn_approach", "contact_learn_other", "contact_learn_neither",
+    "cue_latency_s", "spurious_cue_fraction", "contact_cue_fraction",
 )  # fmt: skip
 
 
@@ -138,6 +140,8 @@ def stretches(ap: Approaches) -> list[tuple[int, np.ndarray]]:
         legs = ap.side(d)
         touched = ap.touched[legs]
         hits = np.flatnonzero(touched)
+        if not hits.size:
+            continue
         for h0, h1 in zip(hits, [*hits[1:], len(legs) - 1], strict=True):
             run = legs[h0 + 1 : h1 + 1]  # after the touch, through the next touch (or the end)
             if len(run) >= 3:
@@ -217,12 +221,8 @@ def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
     s = record.summary or {}
     motions = max(int(s.get("motions", 0)), 1)
     tok = ap.token_ticks
-    # A spurious token: fired in the half of the workspace the arm was leaving (the wall ahead
-    # is the far one), read from the leg that holds it.
-    leg_of = np.searchsorted(ap.start, tok, side="right") - 1
-    ok = leg_of >= 0
-    d = np.where(ok, ap.direction[np.clip(leg_of, 0, None)], 0)
-    spurious = int(np.sum(ok & ((c["shoulder_pos_norm"][tok] - 0.5) * d < 0)))
+    # A spurious token: fired in the half of the workspace the arm was leaving.
+    spurious = int(np.sum(_leaving_half(record, ap, tok)))
     durations = np.diff(t[ap.stop]) if len(ap.stop) > 1 else np.zeros(0)
     still = _still_units(record)
     pauses = []
@@ -233,7 +233,7 @@ def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
         far = np.abs(c["shoulder_ticks"][a:e] - ap.stop_ticks[k]) > HYSTERESIS_TICKS
         slow = (np.abs(c["shoulder_speed_units"][a:e]) <= still) & far
         pauses.append(_longest_run_s(t[a:e], slow) >= PAUSE_MIN_S)
-    return {
+    out = {
         "prediction_tokens": float(len(tok)),
         "spurious_tokens": float(spurious),
         "tokens_per_motion": float(len(tok)) / motions,
@@ -243,6 +243,79 @@ def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
             float(np.std(durations) / np.mean(durations)) if durations.size > 1 else math.nan
         ),
         "pause_fraction": _fraction(pauses),
+        "overshoot_ticks": _overshoot(record, ap),
+    }
+    out.update(_contact_learning(record, ap))
+    out.update(_cues(record, ap))
+    return out
+
+
+def _leg_of(ap: Approaches, ticks: np.ndarray) -> np.ndarray:
+    """The leg holding each tick (-1 before the first)."""
+    return np.searchsorted(ap.start, ticks, side="right") - 1
+
+
+def _leaving_half(record: Record, ap: Approaches, ticks: np.ndarray) -> np.ndarray:
+    """Which `ticks` lie in the half of the workspace the arm is leaving (its leg heads for the
+    far wall): a token there warns of a wall the arm has just turned from."""
+    leg = _leg_of(ap, ticks)
+    ok = (leg >= 0) & (leg < len(ap.direction))
+    d = np.zeros(len(ticks), dtype=np.int64)
+    d[ok] = ap.direction[leg[ok]]
+    return ok & ((record.columns["shoulder_pos_norm"][ticks] - 0.5) * d < 0)
+
+
+def _overshoot(record: Record, ap: Approaches) -> float:
+    """Median over legs of the travel (ticks) from the first prediction token on the approach to
+    the stop: how far the arm goes after the token that turned it."""
+    pos = record.columns["shoulder_ticks"]
+    out = []
+    for k in range(len(ap.stop)):
+        toks = ap.token_ticks[(ap.token_ticks >= ap.start[k]) & (ap.token_ticks <= ap.stop[k])]
+        toks = toks[~_leaving_half(record, ap, toks)]
+        if toks.size:
+            out.append(float(ap.direction[k] * (pos[ap.stop[k]] - pos[toks[0]])))
+    return float(np.median(out)) if out else math.nan
+
+
+def _contact_learning(record: Record, ap: Approaches) -> dict[str, float]:
+    """Of the ticks that read contact, the fractions on which the GVF of the approach direction
+    learned, the other direction's, or neither (by the record's direction rule: GTD's rho)."""
+    c = record.columns
+    ticks = np.flatnonzero(c["contact"])
+    leg = _leg_of(ap, ticks)
+    ok = (leg >= 0) & (leg < len(ap.direction))
+    if not ok.any():
+        nan = math.nan
+        return {"contact_learn_approach": nan, "contact_learn_other": nan,
+                "contact_learn_neither": nan}  # fmt: skip
+    learning = record_direction_rule(record).series(c["shoulder_speed_units"])[ticks[ok]]
+    d = ap.direction[leg[ok]]
+    return {
+        "contact_learn_approach": float(np.mean(learning == d)),
+        "contact_learn_other": float(np.mean(learning == -d)),
+        "contact_learn_neither": float(np.mean(learning == 0)),
+    }
+
+
+def _cues(record: Record, ap: Approaches) -> dict[str, float]:
+    """For an operator that logs the token behind each reversal (the human model): the median
+    time from that token to the reversal's start, and the fractions of reversals caused by a
+    token fired in the half the arm was leaving, and by a contact token."""
+    c = record.columns
+    tokens = (record.summary or {}).get("operator_cue_token_times_s")
+    nan = math.nan
+    if not tokens:
+        return {"cue_latency_s": nan, "spurious_cue_fraction": nan, "contact_cue_fraction": nan}
+    reversing = c["operator_state"] == "reversing"
+    starts = rising_edges(reversing)
+    n = min(len(starts), len(tokens))
+    token_t = np.asarray(tokens[:n], dtype=float)
+    at = np.minimum(np.searchsorted(c["t_s"], token_t), len(c["t_s"]) - 1)
+    return {
+        "cue_latency_s": float(np.median(c["t_s"][starts[:n]] - token_t)) if n else nan,
+        "spurious_cue_fraction": float(np.mean(_leaving_half(record, ap, at))) if n else nan,
+        "contact_cue_fraction": float(np.mean(c["token_source"][at] == "contact")) if n else nan,
     }
 
 

@@ -1,0 +1,140 @@
+"""The paper's protocol as a sweep, and the trial that measures itself on the worker.
+
+Conditions and trial counts come from claims.toml: at least 10 trials per condition by default,
+the paper's 5 automotion and 3 human with `paper_n`, fewer trials and motions with `quick`.
+Trial i of every condition runs seed ``base_seed + i`` (common random numbers across
+conditions). The sweep engine runs the trials (local processes or a Dask cluster), keeps each
+record under ``records/<condition>/seed-<n>/`` and resumes an interrupted run.
+
+:func:`measured_trial` is the sweep's trial function: it runs the simulator, writes the record
+(if asked) and returns, with the summary, every measure of claims.toml computed on the worker
+from the trial's rows as they were recorded (columns ``m_<measure>`` of summary.csv), so the
+driver need not read every record back to judge the claims.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pavsig_bench.reproduce.claims import Claims, ConditionSpec, load
+from pavsig_bench.reproduce.measures import CLAIM_MEASURES, DESCRIPTIVE, measure, memory_meta
+from pavsig_bench.sweep.grid import CONDITION, Point, PointList
+from pavsig_bench.sweep.plan import Sweep
+from pavsig_sim.core.config import Config, with_values
+from pavsig_sim.core.records import MemorySink, RecordWriter
+
+TRIAL = "pavsig_bench.reproduce.protocol:measured_trial"
+#: summary.csv columns of the measures, in order.
+METRICS = tuple(f"m_{name}" for name in (*CLAIM_MEASURES, *DESCRIPTIVE))
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One arm of the protocol: name, the paper's label, operator, leaves, trials."""
+
+    name: str
+    label: str
+    operator: str
+    values: dict[str, Any]
+    trials: int
+
+
+def trial_counts(claims: Claims, quick: bool, paper_n: bool, trials: int | None) -> dict[str, int]:
+    """Trials per operator kind: `trials` if given, else quick / paper / full from the file."""
+    p = claims.protocol
+    if trials is not None:
+        return {"automotion": trials, "human": trials}
+    if quick:
+        return {"automotion": p["quick_trials"], "human": p["quick_trials"]}
+    if paper_n:
+        return {"automotion": p["paper_trials_automotion"], "human": p["paper_trials_human"]}
+    return {"automotion": p["trials"], "human": p["trials"]}
+
+
+def conditions(
+    quick: bool = False, paper_n: bool = False, trials: int | None = None
+) -> list[Condition]:
+    """The protocol's conditions in claims.toml's order, with their trial counts."""
+    claims = load()
+    n = trial_counts(claims, quick, paper_n, trials)
+    return [
+        Condition(c.name, c.label, c.operator, dict(c.values), n[c.operator])
+        for c in claims.conditions
+    ]
+
+
+def protocol(
+    base: Config,
+    quick: bool = False,
+    base_seed: int = 0,
+    *,
+    paper_n: bool = False,
+    trials: int | None = None,
+    names: Sequence[str] | None = None,
+) -> Sweep:
+    """The protocol as a sweep: one named point per condition (all, or those in `names`), with
+    that condition's seeds ``base_seed, base_seed + 1, ...``; `quick` caps every trial at the
+    file's quick motion count. Each trial measures itself (:func:`measured_trial`)."""
+    claims = load()
+    base = with_values(base, {"seed": base_seed})
+    motions = {"trial.motions": min(base.trial.motions, claims.protocol["quick_motions"])}
+    points = tuple(
+        Point(
+            {CONDITION: c.name},
+            {**c.values, **(motions if quick else {})},
+            name=c.name,
+            seeds=tuple(range(base_seed, base_seed + c.trials)),
+        )
+        for c in conditions(quick, paper_n, trials)
+        if names is None or c.name in names
+    )
+    return Sweep(
+        base,
+        PointList((CONDITION,), points),
+        seeds=1,
+        trial=TRIAL,
+        trial_args={"warmup_motions": claims.warmup_motions},
+        metrics=METRICS,
+        tag={"claims_sha256": claims.sha256},
+    )
+
+
+class _Tee:
+    """A sink that writes the record and keeps its rows, so the trial can measure itself."""
+
+    def __init__(self, writer: RecordWriter | None) -> None:
+        self.writer = writer
+        self.memory = MemorySink()
+
+    def append(self, row: tuple[Any, ...]) -> None:
+        if self.writer is not None:
+            self.writer.append(row)
+        self.memory.append(row)
+
+    def close(self, summary: dict[str, Any] | None, perf: dict[str, Any] | None = None) -> None:
+        if self.writer is not None:
+            self.writer.close(summary, perf)
+        self.memory.close(summary, perf)
+
+
+def measured_trial(cfg: Config, out: Path | None, *, warmup_motions: int) -> dict[str, Any]:
+    """Run one trial of `cfg` (record into `out` if given) and return its summary with every
+    measure as ``m_<name>`` (NaN where the trial gives none)."""
+    from pavsig_sim.loop.run import record_meta, simulate
+
+    writer = None
+    if out is not None:
+        writer = RecordWriter(out, record_meta(cfg, "sim"), cfg.record.flush_interval_s)
+    tee = _Tee(writer)
+    summary = simulate(cfg, sink=tee)
+    rec = tee.memory.to_record(memory_meta(cfg))
+    values = measure(rec, warmup_motions)
+    return {**summary, **{f"m_{k}": values[k] for k in (*CLAIM_MEASURES, *DESCRIPTIVE)}}
+
+
+def condition_of(claims: Claims, name: str) -> ConditionSpec:
+    """The condition `name` of the claims file."""
+    return claims.condition(name)
