@@ -244,7 +244,9 @@ def reproduce_figure_set(
         axes = fig.subplots(2, len(shown), squeeze=False, sharex="col")
         for col, name in enumerate(shown):
             rec = records[name][0]
-            approach_panels(axes[0, col], axes[1, col], rec, warmup, _panel_title(labels[name], rec))
+            approach_panels(
+                axes[0, col], axes[1, col], rec, warmup, _panel_title(labels[name], rec)
+            )
         fig.suptitle(f"{title}: stops and approach peaks of each condition's first seed",
                      fontsize="medium")  # fmt: skip
         legend(fig)

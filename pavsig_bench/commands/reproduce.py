@@ -37,17 +37,24 @@ def reproduce(
         False, "--paper-n", help="The paper's trial counts: 5 automotion, 3 human per condition."
     ),
     trials: int | None = typer.Option(
-        None, "--trials", metavar="N", callback=number(1),
+        None,
+        "--trials",
+        metavar="N",
+        callback=number(1),
         help="Trials per condition (default: the claims file's 10); with --robustness, seeds "
         "per setting (default 3).",
     ),  # fmt: skip
     robustness: bool = typer.Option(
-        False, "--robustness",
+        False,
+        "--robustness",
         help="Judge every claim over one-at-a-time ranges and a Latin-hypercube sample of the "
         "unstated parameters, and the human model's hypotheses (ROBUSTNESS.md).",
     ),  # fmt: skip
     samples: int | None = typer.Option(
-        None, "--samples", metavar="N", callback=number(1),
+        None,
+        "--samples",
+        metavar="N",
+        callback=number(1),
         help="With --robustness: Latin-hypercube settings (default: the claims file's 200).",
     ),  # fmt: skip
     config: Path | None = OPT_CONFIG,

@@ -163,7 +163,6 @@ def _fraction(flags: list[bool]) -> float:
 def measure(record: Record, warmup_motions: int) -> dict[str, float]:
     """Every measure of claims.toml (and the descriptive ones) for one record."""
     ap = approaches(record)
-    c = record.columns
     w = warmup_motions
     tm, sides = ap.touch_motions, ap.touch_sides
     walls = np.array([s in SIDES for s in sides], dtype=bool)

@@ -24,10 +24,10 @@ from pavsig_sim.core.records import Record
 #: Note id -> template (str.format; every number is a field).
 TEMPLATES: dict[str, str] = {
     "forgetting": (
-        "TD(0.9) forgets: in {record}, over the {legs} approaches to the {wall} wall before "
+        "{label} forgets: in {record}, over the {legs} approaches to the {wall} wall before "
         "the touch in motion {motion}, the signalling prediction's approach peak went from "
         "{first:.0f} to {last:.0f} (threshold {threshold:.0f}); over this run, {unwarned:.0%} "
-        "of TD(0.9)'s late touches came with no prediction token on their approach."
+        "of {label}'s late touches came with no prediction token on their approach."
     ),
     "gtd_rho": (
         "GTD learns the contact with the wrong GVF: of the ticks that read contact in {label} "
@@ -36,12 +36,12 @@ TEMPLATES: dict[str, str] = {
         "is already backing off when the contact is read."
     ),
     "overshoot": (
-        "After the token that turns it, the arm travels a median {la1:.1f} ticks (LA1) and "
-        "{la2:.1f} ticks (LA2) to its stop, a small part of a {bin:.0f}-tick position bin, so "
-        "one bin of look-ahead already turns it a bin short of the contact bin; late touches "
-        "per trial: LA1 {la1_late:.2f}, LA2 {la2_late:.2f}. LA2's warm-up takes "
-        "{la2_per_side:.1f} touches per side: a first touch lifts the contact bin's value "
-        "without yet making the bin two ahead signal."
+        "After the token that turns it, the arm travels a median {la1:.1f} ticks ({la1_label}) "
+        "and {la2:.1f} ticks ({la2_label}) to its stop, a small part of a {bin:.0f}-tick "
+        "position bin, so one bin of look-ahead already turns it a bin short of the contact "
+        "bin; late touches per trial: {la1_label} {la1_late:.2f}, {la2_label} {la2_late:.2f}. "
+        "The warm-up of {la2_label} takes {la2_per_side:.1f} touches per side: a first touch "
+        "lifts the contact bin's value without yet making the bin two ahead signal."
     ),
     "lookahead_weights": (
         "Replaying {record}: on the first approach of a stretch the signalling prediction "
@@ -143,7 +143,9 @@ def _name(record: Record) -> str:
     return "/".join(record.directory.parts[-2:])
 
 
-def forgetting(values: Mapping[str, Any], records: Mapping[str, list[Record]], w: int) -> Note:
+def forgetting(
+    values: Mapping[str, Any], records: Mapping[str, list[Record]], labels: dict, w: int
+) -> Note:
     """The decay before one late touch of TD(0.9)'s first record, and the unwarned share."""
     rec = records["auto-td09"][0]
     ap = approaches(rec)
@@ -155,7 +157,8 @@ def forgetting(values: Mapping[str, Any], records: Mapping[str, list[Record]], w
         "forgetting",
         ("td09-approach-decays", "td09-touches-unwarned", "td09-again-and-again"),
         TEMPLATES["forgetting"].format(
-            record=_name(rec), legs=len(run), wall="right" if d > 0 else "left",
+            label=labels["auto-td09"], record=_name(rec), legs=len(run),
+            wall="right" if d > 0 else "left",
             motion=int(ap.motion[run[-1]]), first=ap.peak_signal[run[0]],
             last=ap.peak_signal[run[-1]], threshold=_threshold(rec),
             unwarned=_mean(values, "unwarned_fraction", "auto-td09"),
@@ -178,7 +181,7 @@ def gtd_rho(values: Mapping[str, Any], records: Mapping[str, list[Record]], labe
     )  # fmt: skip
 
 
-def overshoot(values: Mapping[str, Any], records: Mapping[str, list[Record]]) -> Note:
+def overshoot(values: Mapping[str, Any], records: Mapping[str, list[Record]], labels: dict) -> Note:
     """How far the arm travels after its token, against a bin, and LA1/LA2's late touches."""
     cfg = records["auto-la2"][0].meta["config"]
     span = cfg["plant"]["shoulder_max_ticks"] - cfg["plant"]["shoulder_min_ticks"]
@@ -186,6 +189,7 @@ def overshoot(values: Mapping[str, Any], records: Mapping[str, list[Record]]) ->
         "overshoot",
         ("la1-occasional", "la1-more-than-la2", "la2-none-after-warmup", "la2-one-per-side"),
         TEMPLATES["overshoot"].format(
+            la1_label=labels["auto-la1"], la2_label=labels["auto-la2"],
             la1=_mean(values, "overshoot_ticks", "auto-la1"),
             la2=_mean(values, "overshoot_ticks", "auto-la2"),
             bin=span / cfg["features"]["position_bins"],
@@ -281,9 +285,9 @@ def mechanism_notes(
 ) -> list[Note]:
     """Every note whose conditions this run has (a note without its data is left out)."""
     makers = [
-        (("auto-td09",), lambda: forgetting(values, records, warmup_motions)),
+        (("auto-td09",), lambda: forgetting(values, records, labels, warmup_motions)),
         (("auto-gtd",), lambda: gtd_rho(values, records, labels)),
-        (("auto-la1", "auto-la2"), lambda: overshoot(values, records)),
+        (("auto-la1", "auto-la2"), lambda: overshoot(values, records, labels)),
         (("auto-la2",), lambda: lookahead_weights(records)),
         (("human-la4",), lambda: spurious_tokens(values, records, labels, "human-la4")),
         (("human-la2", "human-la2-onset300"), lambda: onset_delay(values, records)),

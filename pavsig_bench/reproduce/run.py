@@ -42,9 +42,7 @@ def collect_values(sweep: Sweep, directory: Path) -> tuple[Values, dict[str, lis
     """Every measure per condition, in protocol (seed) order, from the finished rows of the
     sweep in `directory`; and which trials (specs) they are."""
     rows = {
-        (int(r["point"]), int(r["seed"])): r
-        for r in read_summary(directory)
-        if r["status"] == "ok"
+        (int(r["point"]), int(r["seed"])): r for r in read_summary(directory) if r["status"] == "ok"
     }
     values: Values = {m: {} for m in (*CLAIM_MEASURES, *DESCRIPTIVE)}
     done: dict[str, list[Any]] = {}
@@ -88,7 +86,7 @@ class Reproduction:
 
 
 def verdict_line(verdicts: list[Verdict], indicative: bool, report: Path) -> str:
-    """"k hold, m do not hold, j inconclusive of n claims ..." for stderr."""
+    """ "k hold, m do not hold, j inconclusive of n claims ..." for stderr."""
     from pavsig_bench.reproduce.verdicts import FAILS, HOLDS, OPEN
 
     n = {k: sum(v.verdict == k for v in verdicts) for k in (HOLDS, FAILS, OPEN)}

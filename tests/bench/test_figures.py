@@ -52,6 +52,7 @@ def figures(records, tmp_path_factory) -> dict[str, object]:
     labels = {c.name: c.label for c in conditions(quick=True)}
     recs = {n: [read_record(p)] for n, p in records.items()}
     figs |= {f"reproduce/{k}": f for k, f in reproduce_figure_set(recs, labels).items()}
+    figs |= {f"robustness/{k}": f for k, f in _robustness_figures().items()}
     other = read_record(records["auto-la2"])
     cmp, ta, tb = compare_records(rec, other, n_boot=0)
     figs |= {
@@ -60,6 +61,31 @@ def figures(records, tmp_path_factory) -> dict[str, object]:
     figs |= {f"sweep/{k}": f for k, f in _sweep_figures(tmp_path_factory.mktemp("sw")).items()}
     figs |= {f"plant/{k}": f for k, f in plant_figures(Config()).items()}
     return figs
+
+
+def _robustness_figures() -> dict[str, object]:
+    """A tornado and the hypotheses figure from synthetic setting results."""
+    from pavsig_bench.reproduce import load
+    from pavsig_bench.reproduce.robustness import Setting, SettingResult
+    from pavsig_bench.reproduce.robustness_report import hypotheses_figure, tornado
+    from pavsig_bench.reproduce.verdicts import judge
+
+    claims = load()
+    c = claims.claim("human-la2-fewer")
+
+    def result(study: str, name: str, values: dict, shift: float) -> SettingResult:
+        v = judge(c, {"human-td09": [5 + shift, 6 + shift, 7 + shift], "human-la2": [4, 5, 6]})
+        return SettingResult(Setting(study, name, values, c.conditions), {c.id: v}, {})
+
+    results = [result("default", "default", {}, 0.0)]
+    results += [result("one_at_a_time", f"human.speed_sd_units={x}", {}, x - 3)
+                for x in (0.0, 12.0)]  # fmt: skip
+    hyp = {k: v[0] for k, v in claims.hypotheses["factors"].items()}
+    results += [result("hypotheses", "h", hyp, 2.0)]
+    return {
+        "tornado": tornado(claims, results, c),
+        "hypotheses": hypotheses_figure(claims, results),
+    }
 
 
 def _sweep_figures(folder: Path) -> dict[str, object]:
@@ -157,7 +183,7 @@ def test_conditions_keep_one_order_and_the_palette_is_colour_blind_safe(figures)
     in fig4a), and every line is drawn in an Okabe-Ito colour."""
     fig4bc = [ax.get_title() for ax in figures["reproduce/fig4bc_stops"].axes if ax.get_title()]
     assert [t.split(",")[0] for t in fig4bc] == ["human LA2 TD(0.9)", "human LA4 TD(0.9)"]
-    rows = [ax.get_ylabel() for ax in figures["reproduce/fig4a_contacts"].axes]
+    rows = [ax.get_title(loc="left") for ax in figures["reproduce/fig4a_touches"].axes]
     assert rows == ["human TD(0.9)", "human LA2 TD(0.9)", "human LA4 TD(0.9)"]
     for name, fig in figures.items():
         for ax in fig.axes:

@@ -1,14 +1,21 @@
-"""`pavsig reproduce` through the sweep engine: the protocol, its outputs, and resuming."""
+"""`pavsig reproduce`: the protocol from the claims file, its outputs, the claims hash in the
+report and the JSON, notes without quoted numbers, resuming."""
 
 from __future__ import annotations
 
 import csv
+import json
+import re
+import string
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from pavsig_bench.cli import app
-from pavsig_bench.reproduce import conditions, protocol
+from pavsig_bench.reproduce import claims_hash, conditions, load, protocol
+from pavsig_bench.reproduce.measures import CLAIM_MEASURES
+from pavsig_bench.reproduce.notes import TEMPLATES
 from pavsig_sim.core.config import Config, with_values
 
 # Two motions, capped at 10 s of simulated time: a fraction of a second per trial.
@@ -21,54 +28,115 @@ def reproduce(out: Path, *extra: str):
     return CliRunner().invoke(app, ["reproduce", *TINY, "--out", str(out), *extra])
 
 
-def test_protocol_is_one_named_point_per_condition_with_its_seeds() -> None:
-    """The protocol is a sweep of the paper's conditions in order, 5 automotion and 3 human
-    trials each from the base seed (common random numbers), records named by condition."""
-    sweep = protocol(with_values(Config(), {"trial.motions": 50}), quick=False, base_seed=7)
-    names = [c.name for c in conditions()]
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    """One tiny quick reproduction (2 motions per trial)."""
+    out = tmp_path_factory.mktemp("rep") / "rep"
+    done = reproduce(out, "--jobs", "2")
+    assert done.exit_code == 0, done.output
+    return out
+
+
+def test_protocol_follows_the_claims_file() -> None:
+    """The protocol is one named point per condition of claims.toml, in its order: 10 trials
+    each by default, the paper's 5 automotion and 3 human with paper_n, from the base seed
+    (common random numbers), records named by condition; quick caps the motions."""
+    claims = load()
+    names = [c.name for c in claims.conditions]
+    sweep = protocol(with_values(Config(), {"trial.motions": 50}), base_seed=7)
     assert sweep.plan.values("condition") == names
     trials = list(sweep.trials())
-    assert sweep.n_trials == len(trials) == 5 * 5 + 3 * 3
+    assert len(trials) == claims.protocol["trials"] * len(names) >= 10 * 8
     td0 = [t for t in trials if t.labels["condition"] == "auto-td0"]
-    assert [t.seed for t in td0] == [7, 8, 9, 10, 11]
+    assert [t.seed for t in td0] == list(range(7, 17))
     assert td0[0].record_name == "auto-td0/seed-7" and td0[0].leaves["learner.lam"] == 0.0
-    human = [t for t in trials if t.labels["condition"] == "human-la4"]
-    assert [t.seed for t in human] == [7, 8, 9] and human[0].leaves["learner.lookahead"] == 4
+    paper = list(protocol(Config(), paper_n=True).trials())
+    per = {n: sum(t.labels["condition"] == n for t in paper) for n in names}
+    assert per["auto-td09"] == 5 and per["human-la4"] == 3
     quick = protocol(Config(), quick=True)
-    assert all(t.leaves["trial.motions"] == 30 for t in quick.trials())
+    assert all(t.leaves["trial.motions"] == claims.protocol["quick_motions"]
+               for t in quick.trials())  # fmt: skip
 
 
-def test_reproduce_writes_its_outputs_and_resumes_only_what_is_missing(tmp_path) -> None:
-    """A tiny quick reproduction writes REPORT.md, the figures, one record per trial and the
-    sweep's summary; after losing rows (an interrupted run) a re-run redoes only those trials
-    and leaves the finished records untouched."""
+def test_claims_name_only_measures_the_code_computes() -> None:
+    """Every measure claims.toml defines is computed by measures.py, and no other."""
+    assert set(load().measures) == set(CLAIM_MEASURES)
+
+
+def test_report_and_json_carry_the_claims_files_hash(tiny) -> None:
+    """REPORT.md prints the SHA-256 of claims.toml's bytes, and so does verdicts.json, with one
+    entry per claim holding every field the JSON output promises."""
+    digest = claims_hash()
+    assert f"SHA-256 `{digest}`" in (tiny / "REPORT.md").read_text()
+    data = json.loads((tiny / "verdicts.json").read_text())
+    assert data["claims_hash"] == digest
+    ids = [c.id for c in load().claims]
+    assert [c["id"] for c in data["claims"]] == ids
+    keys = {"id", "estimate", "ci_low", "ci_high", "threshold", "direction", "n", "verdict"}
+    assert all(set(c) == keys for c in data["claims"])
+    assert all(c["direction"] in "<>" for c in data["claims"])
+
+
+def test_json_prints_one_object_and_quick_says_indicative(tiny) -> None:
+    """`--json` prints exactly one object with the claims hash and every claim's verdict; a
+    quick run says in the report and in the JSON that its verdicts are indicative."""
+    done = reproduce(tiny, "--json")  # everything finished: judges again, runs nothing
+    assert done.exit_code == 0, done.output
+    data = json.loads(done.stdout)
+    assert data["claims_hash"] == claims_hash() and data["ran"] == 0
+    assert {c["verdict"] for c in data["claims"]} <= {"holds", "does not hold", "inconclusive"}
+    assert data["indicative"] is True
+    assert "verdicts are indicative only" in (tiny / "REPORT.md").read_text()
+
+
+def test_reproduce_writes_every_figure_and_one_record_per_trial(tiny) -> None:
+    """A tiny quick reproduction writes REPORT.md, each figure, one record per trial and the
+    sweep's summary with every measure as a column."""
+    report = (tiny / "REPORT.md").read_text()
+    assert "| claim | the paper | rule |" in report and f"{N_QUICK} simulated trials" in report
+    for fig in ("fig1_touches", "fig2_stops", "fig3a_touches", "fig4a_touches", "onset_touches"):
+        assert (tiny / f"{fig}.png").stat().st_size > 0, fig
+    rows = list(csv.DictReader((tiny / "summary.csv").open()))
+    assert len(rows) == N_QUICK and {r["status"] for r in rows} == {"ok"}
+    assert all(f"m_{m}" in rows[0] for m in CLAIM_MEASURES)
+    assert len(list((tiny / "records").glob("*/seed-*/summary.json"))) == N_QUICK
+
+
+def test_note_templates_hold_no_numbers() -> None:
+    """The mechanism notes' templates quote no number: every digit is inside a format field,
+    so a note can only print what this run measured."""
+    for name, template in TEMPLATES.items():
+        literal = "".join(text for text, *_ in string.Formatter().parse(template))
+        assert not re.search(r"\d", literal), (name, literal)
+
+
+def test_resume_reruns_only_what_is_missing(tmp_path) -> None:
+    """After losing rows (an interrupted run) a re-run redoes only those trials and leaves the
+    finished records untouched."""
     out = tmp_path / "rep"
     first = reproduce(out, "--jobs", "2")
     assert first.exit_code == 0, first.output
-    assert first.stdout.strip() == str(out / "REPORT.md")
-    report = (out / "REPORT.md").read_text()
-    assert "| claim (DESIGN §6) |" in report and f"{N_QUICK} simulated trials" in report
-    for fig in ("fig1_contacts", "fig2_stops", "fig3a_contacts", "fig4a_contacts", "figS1_zoom"):
-        assert (out / f"{fig}.png").stat().st_size > 0, fig
     summary = out / "summary.csv"
-    rows = list(csv.DictReader(summary.open()))
-    assert len(rows) == N_QUICK and {r["status"] for r in rows} == {"ok"}
-    records = sorted(p.parent for p in (out / "records").glob("*/seed-*/summary.json"))
-    assert len(records) == N_QUICK
-
     lines = summary.read_text().splitlines(keepends=True)
     kept, lost = lines[1:7], lines[7:]
     summary.write_text("".join(lines[:7]))  # as if the run had stopped after six trials
+    records = sorted(p.parent for p in (out / "records").glob("*/seed-*/summary.json"))
     mtimes = {p: (p / "ticks.csv").stat().st_mtime_ns for p in records}
     again = reproduce(out, "--jobs", "2")
     assert again.exit_code == 0, again.output
-    after = list(csv.DictReader(summary.open()))
-    assert len(after) == N_QUICK
     assert summary.read_text().splitlines(keepends=True)[1:7] == kept
-    redone = {p for p in records if (p / "ticks.csv").stat().st_mtime_ns != mtimes[p]}
+    assert len(list(csv.DictReader(summary.open()))) == N_QUICK
+    redone = {p.resolve() for p in records if (p / "ticks.csv").stat().st_mtime_ns != mtimes[p]}
     lost_names = {
         (out / "records" / r["condition"] / f"seed-{r['seed']}").resolve()
         for r in csv.DictReader([lines[0], *lost])
     }
-    assert {p.resolve() for p in redone} == lost_names  # the lost trials, and only those
-    assert (out / "REPORT.md").read_text().split("\n", 3)[3] == report.split("\n", 3)[3]
+    assert redone == lost_names  # the lost trials, and only those
+
+
+def test_bad_combinations_are_refused_in_one_line(tmp_path) -> None:
+    """--paper-n with --quick, and --samples without --robustness, exit 2 in one line."""
+    bad = CliRunner().invoke(app, ["reproduce", "--paper-n", "--quick", "--out", str(tmp_path)])
+    assert bad.exit_code == 2 and "--paper-n" in bad.output
+    bad = CliRunner().invoke(app, ["reproduce", "--samples", "3", "--out", str(tmp_path)])
+    assert bad.exit_code == 2 and "--samples" in bad.output

@@ -10,13 +10,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pavsig_bench.compare import compare_records
-from pavsig_bench.reproduce import mean_ci
+from pavsig_bench.reproduce.claims import ClaimSpec
+from pavsig_bench.reproduce.verdicts import judge
 from pavsig_bench.sweep.stats import mean_interval
 from pavsig_sim.core.config import Config, with_values
 from pavsig_sim.core.records import MemorySink
 from pavsig_sim.loop.run import simulate
 
 counts = st.lists(st.integers(0, 60), min_size=2, max_size=8)
+
+
+def mean_ci(values: list[float], measure: str):
+    """Reproduce's interval of the mean of one condition's `measure` (a count or fraction)."""
+    spec = ClaimSpec("x", "", "", measure, "mean", ("c",), ">", 0.0, "")
+    v = judge(spec, {"c": values}, resamples=2000)
+    return type("Interval", (), {"low": v.ci_low, "mean": v.estimate, "high": v.ci_high})
+
+
 fractions = st.lists(st.floats(0.0, 1.0), min_size=2, max_size=8)
 
 
@@ -42,7 +52,7 @@ def test_fraction_intervals_stay_in_zero_one(values) -> None:
 def test_the_issues_examples_no_longer_leave_their_range() -> None:
     """Counts like "15.50 [-3.56, 34.56]" and fractions like "0.84 [0.36, 1.31]" (t intervals
     of a few trials) now come out inside their range."""
-    contacts = mean_ci([0.0, 31.0], "contacts")
+    contacts = mean_ci([0.0, 31.0], "touches")
     assert contacts.low >= 0.0 and contacts.low <= 15.5 <= contacts.high
     frac = mean_ci([1.0, 0.5, 1.0], "retract_fraction")
     assert frac.high <= 1.0 and frac.low <= frac.mean <= frac.high

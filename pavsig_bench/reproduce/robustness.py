@@ -1,0 +1,321 @@
+"""`pavsig reproduce --robustness`: every claim over what the paper leaves unstated.
+
+Three studies, all from claims.toml's design and all one sweep on the sweep engine (local
+processes or a Dask cluster, resumable):
+
+- **one at a time**: each parameter's levels with everything else at its default;
+- **Latin hypercube**: `samples` settings over every parameter's range at once (categorical
+  parameters stratified over their choices), from a fixed seed;
+- **human hypotheses**: a full factorial over the human model's choices, human conditions
+  only, judged by the human-ordering claims.
+
+Each setting runs the claims' conditions for `seeds` seeds (a parameter of the automotion
+sequencer does not touch the human conditions and the other way round, so those trials are
+shared with the default setting rather than run again), every trial measures itself on the
+worker (no records are kept), and every claim is judged by the same rule as the reproduction
+at every setting that changes one of its conditions (a one-at-a-time setting of the sequencer's
+speed does not re-judge a human claim on the default's trials). ROBUSTNESS.md gives each claim's "holds in k of n settings", which
+parameters flip it, and which human hypotheses reproduce the paper's human ordering; one
+tornado figure per claim shows how far each parameter moves its estimate.
+
+``wall_bin_fraction`` is derived: the workspace width that puts the right wall's first
+contact at that fraction of its shoulder-position bin.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pavsig_bench.reproduce.claims import Claims, load
+from pavsig_bench.reproduce.measures import CLAIM_MEASURES, DESCRIPTIVE
+from pavsig_bench.reproduce.protocol import METRICS, TRIAL
+from pavsig_bench.reproduce.verdicts import FAILS, HOLDS, OPEN, Verdict, judge_all
+from pavsig_bench.sweep.executors import Executor
+from pavsig_bench.sweep.grid import Point, PointList
+from pavsig_bench.sweep.plan import Sweep
+from pavsig_bench.sweep.runner import SweepOutcome, run_sweep
+from pavsig_bench.sweep.store import read_summary
+from pavsig_sim.core.config import Config, with_values
+from pavsig_sim.core.config import leaves as config_leaves
+
+ROBUSTNESS = "ROBUSTNESS.md"
+ROBUSTNESS_JSON = "robustness.json"
+WALL_FRACTION = "wall_bin_fraction"
+STUDIES = ("default", "one_at_a_time", "latin_hypercube", "hypotheses")
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One setting of the parameters: its study, name, values and the conditions it runs."""
+
+    study: str
+    name: str
+    values: dict[str, Any]
+    conditions: tuple[str, ...]
+
+
+def wall_width(base: Config, fraction: float) -> float:
+    """The workspace width (m) that puts the right wall's first contact at `fraction` of the
+    shoulder-position bin the default wall lies in (bisection on the plant's geometry)."""
+    from pavsig_sim.plant.geometry import ArmGeometry
+
+    p = base.plant
+    bin_ticks = (p.shoulder_max_ticks - p.shoulder_min_ticks) / base.features.position_bins
+
+    def at(width: float) -> float:
+        geo = ArmGeometry.from_config(with_values(base, {"workspace.width_m": width}))
+        tick = geo.contact_ticks("right")
+        assert tick is not None
+        return (tick - p.shoulder_min_ticks) / bin_ticks
+
+    home = math.floor(at(base.workspace.width_m))
+    target = home + fraction
+    lo, hi = base.workspace.width_m * 0.8, base.workspace.width_m * 1.2
+    for _ in range(24):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if at(mid) < target else (lo, mid)
+    return round(0.5 * (lo + hi), 5)
+
+
+def leaves_of(base: Config, values: Mapping[str, Any]) -> dict[str, Any]:
+    """The configuration leaves of a setting's values (the derived wall fraction as a width)."""
+    out = {}
+    for key, value in values.items():
+        if key == WALL_FRACTION:
+            out["workspace.width_m"] = wall_width(base, float(value))
+        else:
+            out[key] = value
+    return out
+
+
+def relevant(leaves: Mapping[str, Any], operator: str) -> dict[str, Any]:
+    """The leaves a condition of `operator` reads: the sequencer's are not the person's."""
+    other = "human." if operator == "automotion" else "automotion."
+    return {k: v for k, v in leaves.items() if not k.startswith(other)}
+
+
+def latin_hypercube(params: Sequence[dict[str, Any]], n: int, seed: int) -> list[dict[str, Any]]:
+    """`n` settings over the parameters' ranges, each range cut into n strata visited once
+    (categorical parameters: their choices, as evenly as n allows); integers rounded."""
+    rng = np.random.default_rng(seed)
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for p in params:
+        u = (rng.permutation(n) + rng.random(n)) / n
+        for i in range(n):
+            if "choices" in p:
+                choices = p["choices"]
+                out[i][p["key"]] = choices[min(int(u[i] * len(choices)), len(choices) - 1)]
+            else:
+                lo, hi = p["range"]
+                v = lo + u[i] * (hi - lo)
+                out[i][p["key"]] = int(round(v)) if isinstance(lo, int) else round(float(v), 6)
+    return out
+
+
+def settings(claims: Claims, quick: bool, samples: int | None) -> list[Setting]:
+    """Every setting of the three studies (module doc), in a fixed order."""
+    r, h = claims.robustness, claims.hypotheses
+    every = tuple(c.name for c in claims.conditions)
+    params = list(r["parameter"])
+    if quick:
+        params = [p for p in params if p["key"] in r["quick_parameters"]]
+    out = [Setting("default", "default", {}, every)]
+    for p in params:
+        key = p["key"]
+        for level in p["levels"]:
+            out.append(Setting("one_at_a_time", f"{key}={level}", {key: level}, every))
+    n = samples if samples is not None else (r["quick_samples"] if quick else r["samples"])
+    for i, values in enumerate(latin_hypercube(list(r["parameter"]), n, r["sample_seed"])):
+        out.append(Setting("latin_hypercube", f"lhs-{i:04d}", values, every))
+    factors = dict(h["factors"])
+    combos = list(itertools.product(*factors.values()))
+    if quick:
+        combos = combos[: h["quick_limit"]]
+    for combo in combos:
+        values = dict(zip(factors, combo, strict=True))
+        name = "; ".join(f"{k.split('.', 1)[1]}={v}" for k, v in values.items())
+        out.append(Setting("hypotheses", name, values, tuple(h["conditions"])))
+    return out
+
+
+@dataclass
+class Plan:
+    """The settings, the unique trial points they need, and which point serves what."""
+
+    settings: list[Setting]
+    points: list[Point]
+    serves: dict[tuple[int, str], int] = field(default_factory=dict)  # (setting, cond) -> point
+
+
+def plan(base: Config, claims: Claims, quick: bool, samples: int | None) -> Plan:
+    """Deduplicated points: a (condition, leaves) pair runs once, whichever settings need it."""
+    ops = {c.name: c for c in claims.conditions}
+    sets = settings(claims, quick, samples)
+    index: dict[str, int] = {}
+    result = Plan(sets, [])
+    widths: dict[float, float] = {}
+    defaults = config_leaves(base)
+    for si, s in enumerate(sets):
+        values = dict(s.values)
+        if WALL_FRACTION in values:
+            f = float(values.pop(WALL_FRACTION))
+            values["workspace.width_m"] = widths.setdefault(f, wall_width(base, f))
+        for cname in s.conditions:
+            c = ops[cname]
+            leaves = {**c.values, **relevant(values, c.operator)}
+            # A value the base already has is no change: such settings share the trial.
+            leaves = {k: v for k, v in leaves.items() if k in c.values or defaults.get(k) != v}
+            key = json.dumps([cname, leaves], sort_keys=True)
+            if key not in index:
+                index[key] = len(result.points)
+                name = f"t{len(result.points):05d}"
+                result.points.append(Point({"trial_point": name, "condition": cname}, leaves))
+            result.serves[(si, cname)] = index[key]
+    return result
+
+
+def robustness_sweep(
+    base: Config, claims: Claims, quick: bool, samples: int | None, seeds: int, base_seed: int
+) -> tuple[Sweep, Plan]:
+    """The robustness study as one sweep (no records: every trial measures itself)."""
+    p = plan(base, claims, quick, samples)
+    motions = {"trial.motions": min(base.trial.motions, claims.protocol["quick_motions"])}
+    base = with_values(base, {"seed": base_seed, **(motions if quick else {})})
+    sweep = Sweep(
+        base,
+        PointList(("trial_point", "condition"), tuple(p.points)),
+        seeds=seeds,
+        trial=TRIAL,
+        trial_args={"warmup_motions": claims.warmup_motions},
+        metrics=METRICS,
+        tag={"claims_sha256": claims.sha256, "study": "robustness"},
+    )
+    return sweep, p
+
+
+def _values_by_point(directory: Path, n_points: int) -> list[dict[str, list[float]]]:
+    """measure -> per-seed values, for each point (finished rows only)."""
+    out: list[dict[str, list[float]]] = [
+        {m: [] for m in (*CLAIM_MEASURES, *DESCRIPTIVE)} for _ in range(n_points)
+    ]
+    for row in sorted(read_summary(directory), key=lambda r: (int(r["point"]), int(r["seed"]))):
+        if row["status"] != "ok":
+            continue
+        for m, vals in out[int(row["point"])].items():
+            text = row.get(f"m_{m}")
+            vals.append(float(text) if text not in (None, "") else math.nan)
+    return out
+
+
+@dataclass
+class SettingResult:
+    """One setting judged: its verdicts per claim id."""
+
+    setting: Setting
+    verdicts: dict[str, Verdict]
+    values: dict[str, dict[str, list[float]]]
+
+
+@dataclass
+class Robustness:
+    """What one robustness run did."""
+
+    results: list[SettingResult]
+    report: Path
+    outcome: SweepOutcome
+    figures: list[Path]
+    json: dict[str, Any]
+    indicative: bool
+    wall_s: float
+
+    @property
+    def summary_line(self) -> str:
+        """One line for stderr."""
+        lhs = [r for r in self.results if r.setting.study == "latin_hypercube"]
+        return (
+            f"{len(self.results)} settings ({len(lhs)} Latin-hypercube) judged in "
+            f"{self.wall_s:.0f} s; see {self.report}"
+        )
+
+
+def judge_settings(
+    claims: Claims, p: Plan, by_point: list[dict[str, list[float]]]
+) -> list[SettingResult]:
+    """Every claim at every setting (hypothesis settings: their claims only)."""
+    hyp = set(claims.hypotheses["claims"])
+    out = []
+    for si, s in enumerate(p.settings):
+        values: dict[str, dict[str, list[float]]] = {m: {} for m in (*CLAIM_MEASURES, *DESCRIPTIVE)}
+        for cname in s.conditions:
+            point = by_point[p.serves[(si, cname)]]
+            for m in values:
+                values[m][cname] = point[m]
+        chosen = [c for c in claims.claims if s.study != "hypotheses" or c.id in hyp]
+        chosen = [c for c in chosen if set(c.conditions) <= set(s.conditions)]
+        if s.study == "one_at_a_time":  # a claim the parameter cannot move is not re-judged
+            chosen = [c for c in chosen
+                      if any(p.serves[(si, n)] != p.serves[(0, n)] for n in c.conditions)]  # fmt: skip
+        vs = judge_all(chosen, values, claims.protocol["bootstrap_resamples"],
+                       claims.protocol["bootstrap_seed"])  # fmt: skip
+        out.append(SettingResult(s, {v.id: v for v in vs}, values))
+    return out
+
+
+def tally(results: Sequence[SettingResult], claim_id: str, study: str) -> dict[str, int]:
+    """Verdict counts of one claim over the settings of one study."""
+    vs = [r.verdicts[claim_id].verdict for r in results
+          if r.setting.study == study and claim_id in r.verdicts]  # fmt: skip
+    return {HOLDS: vs.count(HOLDS), FAILS: vs.count(FAILS), OPEN: vs.count(OPEN), "n": len(vs)}
+
+
+def robustness(
+    base: Config,
+    out: Path,
+    executor: Executor,
+    *,
+    quick: bool = False,
+    seeds: int | None = None,
+    samples: int | None = None,
+    base_seed: int = 0,
+    progress: bool = True,
+    fmt: str = "png",
+    force: bool = False,
+) -> Robustness:
+    """Run the robustness study into `out` (resuming, or with `force` starting again), judge
+    every claim at every setting, write ROBUSTNESS.md, robustness.json and the figures."""
+    from pavsig_bench.outputs import figure_names
+    from pavsig_bench.reproduce.robustness_report import figures as draw
+    from pavsig_bench.reproduce.robustness_report import summary_json, write_report
+
+    claims = load()
+    r = claims.robustness
+    n_seeds = seeds if seeds is not None else (r["quick_seeds"] if quick else r["seeds"])
+    sweep, p = robustness_sweep(base, claims, quick, samples, n_seeds, base_seed)
+    t0 = time.monotonic()
+    outcome = run_sweep(
+        sweep, out, executor, records=False, progress=progress, plots=False, force=force,
+        retry_failed=True,
+        also_owned=(ROBUSTNESS, ROBUSTNESS_JSON, *figure_names("robustness_*", "hypotheses")),
+    )  # fmt: skip
+    wall = time.monotonic() - t0
+    results = judge_settings(claims, p, _values_by_point(outcome.directory, len(p.points)))
+    indicative = quick or n_seeds < r["seeds"]
+    figs = draw(claims, results, out, fmt)
+    report = write_report(
+        out, claims=claims, results=results, plan=p, seeds=n_seeds, wall_s=wall,
+        where=executor.description, trials=sweep.n_trials, figures=figs, indicative=indicative,
+        failed=outcome.failed,
+    )  # fmt: skip
+    data = summary_json(claims, results, indicative=indicative, wall_s=wall,
+                        trials=sweep.n_trials)  # fmt: skip
+    (out / ROBUSTNESS_JSON).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return Robustness(results, report, outcome, figs, data, indicative, wall)
