@@ -14,9 +14,10 @@ sequencer does not touch the human conditions and the other way round, so those 
 shared with the default setting rather than run again), every trial measures itself on the
 worker (no records are kept), and every claim is judged by the same rule as the reproduction
 at every setting that changes one of its conditions (a one-at-a-time setting of the sequencer's
-speed does not re-judge a human claim on the default's trials). ROBUSTNESS.md gives each claim's "holds in k of n settings", which
-parameters flip it, and which human hypotheses reproduce the paper's human ordering; one
-tornado figure per claim shows how far each parameter moves its estimate.
+speed does not re-judge a human claim on the default's trials). ROBUSTNESS.md gives each
+claim's "holds in k of n settings", which parameters flip it, and which human hypotheses
+reproduce the paper's human ordering; one tornado figure per claim shows how far each
+parameter moves its estimate.
 
 ``wall_bin_fraction`` is derived: the workspace width that puts the right wall's first
 contact at that fraction of its shoulder-position bin.
@@ -262,8 +263,8 @@ def judge_settings(
         chosen = [c for c in claims.claims if s.study != "hypotheses" or c.id in hyp]
         chosen = [c for c in chosen if set(c.conditions) <= set(s.conditions)]
         if s.study == "one_at_a_time":  # a claim the parameter cannot move is not re-judged
-            chosen = [c for c in chosen
-                      if any(p.serves[(si, n)] != p.serves[(0, n)] for n in c.conditions)]  # fmt: skip
+            moved = {n for n in s.conditions if p.serves[(si, n)] != p.serves[(0, n)]}
+            chosen = [c for c in chosen if moved & set(c.conditions)]
         vs = judge_all(chosen, values, claims.protocol["bootstrap_resamples"],
                        claims.protocol["bootstrap_seed"])  # fmt: skip
         out.append(SettingResult(s, {v.id: v for v in vs}, values))

@@ -234,7 +234,9 @@ class SweepStore:
         per_point: dict[int, dict[str, list[float]]] = {}
         n_ok: dict[int, int] = {}
         failed: dict[int, int] = {}
-        for row in self.rows():
+        # In (point, seed) order, so that the sums (and points.csv) do not depend on the order
+        # the trials finished in, which differs between executors.
+        for row in sorted(self.rows(), key=lambda r: (int(r["point"]), int(r["seed"]))):
             p = int(row["point"])
             if row["status"] != "ok":
                 failed[p] = failed.get(p, 0) + 1
@@ -256,7 +258,10 @@ class SweepStore:
             agg = per_point.get(p, {k: [] for k in aggregated})
             cells: list[Any] = [p, *point.labels.values(), n_ok.get(p, 0), failed.get(p, 0)]
             for k in aggregated:
-                cells += mean_interval(agg[k], method, (0.0, math.inf))  # all are >= 0
+                # The summary's aggregates are counts and times (>= 0); a sweep's own metrics
+                # may take any sign.
+                low = 0.0 if k in AGGREGATED else -math.inf
+                cells += mean_interval(agg[k], method, (low, math.inf))
             w.writerow([_cell(c) for c in cells])
         path = self.directory / POINTS
         _fsync_write(path, buf.getvalue())

@@ -199,13 +199,16 @@ def test_ctrl_c_in_reproduce_stops_keeps_and_resumes(tmp_path) -> None:
     out = tmp_path / "rep"
     argv = ["reproduce", "--quick", "--set", "trial.motions=6", "--jobs", "2", "--quiet",
             "--out", str(out)]  # fmt: skip
-    _interrupt(argv, out / "summary.csv", 16, 2)
+    from pavsig_bench.reproduce import conditions
+
+    total = sum(c.trials for c in conditions(quick=True))
+    _interrupt(argv, out / "summary.csv", total, 2)
     kept = _rows(out / "summary.csv")
     again = pavsig("reproduce", "--quick", "--set", "trial.motions=1", "--quiet", "--out", out)
     assert again.returncode == 2  # another protocol's folder: refused, not mixed in
     done = subprocess.run([*PAVSIG, *argv], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
-    assert _rows(out / "summary.csv") == 16 > kept
+    assert _rows(out / "summary.csv") == total > kept
 
 
 @pytest.mark.slow

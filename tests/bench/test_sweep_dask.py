@@ -93,7 +93,9 @@ def test_reproduce_on_dask_matches_local_processes(tmp_path) -> None:
     local_dir = tmp_path / "local"
     names = [Path("points.csv")]
     names += sorted(p.relative_to(local_dir) for p in local_dir.glob("records/*/*/ticks.csv"))
-    assert len(names) == 17
+    from pavsig_bench.reproduce import conditions
+
+    assert len(names) == 1 + sum(c.trials for c in conditions(quick=True))
     for name in names:
         assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes()
 
