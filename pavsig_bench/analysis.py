@@ -1,58 +1,13 @@
-"""Per-leg and per-motion views of a record, shared by plots, reproduce and compare.
-
-A *leg* is a stretch of ticks with one direction of motion (the signaller's `direction`
-column); its *stop* is the extreme shoulder position it reached (max for a rightward leg, min
-for a leftward one), which is where the servo reports stopping at a change of direction (the
-paper's Figs 2-3 plot these).
-"""
+"""Per-motion views of a record shared by the plots: the motion phase of each tick and the
+contact envelope. (Legs, the side-to-side sweeps, are found from the shoulder position by
+:func:`pavsig_bench.compare.legs.leg_spans`, which compare and reproduce share.)"""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from pavsig_sim.core.records import Record
 from pavsig_sim.core.rules import contact_side, rising_edges
-
-
-@dataclass(frozen=True)
-class Legs:
-    """Leg boundaries and stops of one record (arrays of equal length, one entry per leg)."""
-
-    start: np.ndarray  # first tick index of each leg
-    stop: np.ndarray  # tick index of the leg's extreme
-    direction: np.ndarray  # +1 right, -1 left
-    motion: np.ndarray  # motion index at the extreme
-    position_ticks: np.ndarray  # shoulder position at the extreme
-    t_s: np.ndarray  # time of the extreme
-    pred_signal: np.ndarray  # signalling prediction at the extreme
-
-
-def legs(record: Record) -> Legs:
-    """Split the record into legs at each change of `direction`."""
-    c = record.columns
-    direction = c["direction"]
-    pos = c["shoulder_ticks"]
-    n = len(direction)
-    if n == 0:
-        empty = np.zeros(0, dtype=np.int64)
-        return Legs(empty, empty, empty, empty, empty, np.zeros(0), np.zeros(0))
-    starts = np.concatenate([[0], np.flatnonzero(np.diff(direction) != 0) + 1])
-    ends = np.concatenate([starts[1:], [n]])
-    stops = np.empty(len(starts), dtype=np.int64)
-    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-        seg = pos[a:b]
-        stops[i] = a + (int(np.argmax(seg)) if direction[a] > 0 else int(np.argmin(seg)))
-    return Legs(
-        starts,
-        stops,
-        direction[starts],
-        c["motion"][stops],
-        pos[stops],
-        c["t_s"][stops],
-        c["pred_signal"][stops],
-    )
 
 
 def motion_phase(record: Record) -> np.ndarray:

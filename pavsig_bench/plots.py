@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from pavsig_bench.analysis import contact_envelope, legs, motion_phase
+from pavsig_bench.analysis import contact_envelope, motion_phase
 from pavsig_bench.figstyle import COLOURS, figure, legend, run_title, save_all
 from pavsig_bench.units import COUNT, axis_label
 from pavsig_sim.core.records import Record
@@ -53,29 +53,6 @@ def raster(ax: Any, records: Sequence[Record], labels: Sequence[str] | None = No
     ax.set_yticklabels(labels or [f"seed {r.meta.get('seed')}" for r in records])
     ax.set_ylim(-0.6, len(records) - 0.4)
     ax.set_xlabel(MOTION)
-
-
-def stops_panels(a1: Any, a2: Any, record: Record, title: str = "") -> None:
-    """Shoulder position at motion stops with the contact envelope (top) and the signalling
-    prediction at the stops (bottom), against motion (the paper's Figs 2-3)."""
-    c = record.columns
-    lg = legs(record)
-    cont = rising_edges(c["contact"])
-    for d, side in ((1, "right"), (-1, "left")):
-        m = lg.direction == d
-        a1.plot(lg.motion[m], lg.position_ticks[m], ".", color=COLOURS[side],
-                label=f"{side} stops")  # fmt: skip
-        a2.plot(lg.motion[m], lg.pred_signal[m], ".", color=COLOURS[side], label=f"{side} stops")
-    for pos in contact_envelope(record).values():  # one legend entry for both sides
-        a1.axhline(pos, ls="--", color=COLOURS["envelope"], lw=0.8, label="contact envelope")
-    a1.plot(c["motion"][cont], c["shoulder_ticks"][cont], "D", color=COLOURS["contact"], ms=5,
-            label="contact")  # fmt: skip
-    a1.set_ylabel(axis_label("shoulder at stops", "ticks"))
-    if title:
-        a1.set_title(title, fontsize="medium")
-    _threshold_line(a2, _threshold(record))
-    a2.set_ylabel(axis_label("prediction at stops", "counts"))
-    a2.set_xlabel(MOTION)
 
 
 def position_prediction(a1: Any, a2: Any, record: Record, sl: slice, thr: float) -> None:
@@ -131,8 +108,8 @@ def record_figures(record: Record) -> dict[str, Any]:
     figs["contacts"] = fig
 
     fig, a1, a2 = _two_panels()
-    stops_panels(a1, a2, record)
-    fig.suptitle(run_title(record, "motion stops"), fontsize="medium")
+    approach_panels(a1, a2, record)
+    fig.suptitle(run_title(record, "motion stops and approach peaks"), fontsize="medium")
     legend(fig)
     figs["stops"] = fig
 
@@ -178,10 +155,14 @@ def touch_raster(ax: Any, records: Sequence[Record]) -> None:
     ax.set_xlabel(MOTION)
 
 
-def approach_panels(a1: Any, a2: Any, record: Record, warmup: int, title: str = "") -> None:
+def approach_panels(
+    a1: Any, a2: Any, record: Record, warmup: int | None = None, title: str = ""
+) -> None:
     """Top: the shoulder at each motion stop against motion, the touches and the contact
     envelope; bottom: the signalling prediction at each approach peak and at each
-    prediction-token onset, with the threshold, so its decay between touches shows."""
+    prediction-token onset, with the threshold, so its decay between touches shows (the
+    paper's Figs 2-4; the prediction at the stop itself is that of a near-still cell and says
+    little). `warmup` (motions) draws where the reproduction's warm-up ends."""
     from pavsig_bench.reproduce.measures import approaches
 
     c = record.columns
@@ -198,7 +179,7 @@ def approach_panels(a1: Any, a2: Any, record: Record, warmup: int, title: str = 
             label="touch")  # fmt: skip
     a2.plot(c["motion"][ap.token_ticks], c["pred_signal"][ap.token_ticks], "x",
             color=COLOURS["prediction_token"], ms=3, label="at a prediction token")  # fmt: skip
-    for ax in (a1, a2):
+    for ax in (a1, a2) if warmup is not None else ():
         ax.axvline(warmup, color=COLOURS["envelope"], lw=0.6, ls=":", label="end of warm-up")
     a1.set_ylabel(axis_label("shoulder at stops", "ticks"))
     if title:

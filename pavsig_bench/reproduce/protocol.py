@@ -32,13 +32,9 @@ METRICS = tuple(f"m_{name}" for name in (*CLAIM_MEASURES, *DESCRIPTIVE))
 
 
 @dataclass(frozen=True)
-class Condition:
-    """One arm of the protocol: name, the paper's label, operator, leaves, trials."""
+class Condition(ConditionSpec):
+    """A condition of the claims file with the number of trials this run gives it."""
 
-    name: str
-    label: str
-    operator: str
-    values: dict[str, Any]
     trials: int
 
 

@@ -110,7 +110,7 @@ def write_report(
         "wholly on the rule's side of the threshold, **does not hold** when it lies wholly on "
         "the other side, and is **inconclusive** otherwise. Counts are touches (physical "
         f"contact episodes); *late* means from motion {claims.warmup_motions} on (the "
-        "warm-up is the first motions). "
+        f"warm-up is motions 0-{claims.warmup_motions - 1}). "
         f"{counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[OPEN]} are inconclusive.",
         "",
         "| claim | the paper | rule | estimate [95 % interval] | n | verdict |",
