@@ -150,6 +150,8 @@ def forgetting(
     rec = records["auto-td09"][0]
     ap = approaches(rec)
     runs = [(d, r) for d, r in stretches(ap) if ap.touched[r[-1]] and ap.motion[r[-1]] >= w]
+    # Forgetting proper: a touch the prediction no longer warned of (else one it did warn of).
+    runs = [dr for dr in runs if not ap.warned[dr[1][-1]]] or runs
     if not runs:
         raise LookupError("no stretch ending in a late touch")
     d, run = max(runs, key=lambda dr: len(dr[1]))
