@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 import warnings
 from typing import Any
@@ -118,7 +119,23 @@ def _one_line_warnings() -> None:
     warnings.showwarning = show
 
 
+def _stop_signals_as_interrupt() -> None:
+    """SIGTERM and SIGHUP (``kill``, ``timeout``, a batch scheduler's time limit, a closed
+    terminal) stop a command as Ctrl-C does: a sweep stops its workers and keeps its finished
+    trials, a run completes its record. At their default the driver died at once and left its
+    worker processes behind, idle but holding memory. A signal the caller set to be ignored
+    (``nohup``) stays ignored; ``hw run`` installs its own handlers over these."""
+
+    def stop(_signum: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) is signal.SIG_DFL:
+            signal.signal(sig, stop)
+
+
 def main() -> None:
     """Console-script entry point (see PavsigGroup for how errors are reported)."""
     _one_line_warnings()
+    _stop_signals_as_interrupt()
     app()

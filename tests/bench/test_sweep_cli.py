@@ -310,3 +310,48 @@ def test_ctrl_c_keeps_finished_rows_and_says_how_to_resume(tmp_path) -> None:
     assert "Traceback" not in stderr
     kept = rows(out)
     assert 4 <= len(kept) < N_TRIALS and len({(r["point"], r["seed"]) for r in kept}) == len(kept)
+
+
+def _children(pid: int) -> set[int]:
+    """The live child processes of `pid` (from /proc: their parent field)."""
+    out = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the process ended while we looked
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.add(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_sigterm_to_the_driver_stops_its_workers_and_keeps_rows(tmp_path) -> None:
+    """`kill` (or a scheduler's time limit) sends SIGTERM to the driver alone: it stops as for
+    Ctrl-C (exit 130, rows kept, how to resume) and leaves no worker process behind."""
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": f"{HERE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    proc = subprocess.Popen(
+        _cli(out, "--quiet"), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    summary = out / "summary.csv"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if summary.exists() and summary.read_text().count("\n") > 4:
+            break
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert workers, "the sweep's workers were not found"
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "run the same command again to resume" in stderr
+    assert "Traceback" not in stderr
+    kept = rows(out)
+    assert 4 <= len(kept) < N_TRIALS
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.05)
+    left = [w for w in workers if Path(f"/proc/{w}/stat").exists()
+            and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]  # fmt: skip
+    assert not left, f"worker processes left running after SIGTERM: {left}"
