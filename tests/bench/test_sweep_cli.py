@@ -312,16 +312,27 @@ def test_ctrl_c_keeps_finished_rows_and_says_how_to_resume(tmp_path) -> None:
     assert 4 <= len(kept) < N_TRIALS and len({(r["point"], r["seed"]) for r in kept}) == len(kept)
 
 
+def _stat(pid: int) -> list[str] | None:
+    """A process's /proc stat fields after its name (state, parent, ...); None once gone."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+
+
+def _alive(pid: int) -> bool:
+    fields = _stat(pid)
+    return fields is not None and fields[0] != "Z"  # a zombie has exited
+
+
 def _children(pid: int) -> set[int]:
     """The live child processes of `pid` (from /proc: their parent field)."""
     out = set()
     for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:  # the process ended while we looked
-            continue
-        if int(fields[1]) == pid and fields[0] != "Z":
-            out.add(int(stat.parent.name))
+        child = int(stat.parent.name)
+        fields = _stat(child)
+        if fields is not None and int(fields[1]) == pid and _alive(child):
+            out.add(child)
     return out
 
 
@@ -350,8 +361,7 @@ def test_sigterm_to_the_driver_stops_its_workers_and_keeps_rows(tmp_path) -> Non
     kept = rows(out)
     assert 4 <= len(kept) < N_TRIALS
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+    while time.monotonic() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.05)
-    left = [w for w in workers if Path(f"/proc/{w}/stat").exists()
-            and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]  # fmt: skip
+    left = [w for w in workers if _alive(w)]
     assert not left, f"worker processes left running after SIGTERM: {left}"
