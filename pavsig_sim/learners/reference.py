@@ -81,3 +81,39 @@ class DenseGTDLambda:
         self.weights = w + self.alpha * (delta * e - self.gamma * (1 - self.lam) * (e @ u) * xs)
         self.secondary_weights = u + self.beta * (delta * e - (xl @ u) * xl)
         return delta
+
+
+class DenseTrueOnlineTD:
+    """The position GVFs' true online TD(lambda) (:class:`pavsig_sim.learners.PositionGVF`)
+    with dense vectors, one weight and trace vector per horizon."""
+
+    def __init__(self, n_features: int, horizons_s: tuple[float, ...], alpha: float, lam: float):
+        self.n_features, self.horizons_s, self.alpha, self.lam = n_features, horizons_s, alpha, lam
+        self.weights = np.zeros((len(horizons_s), n_features))
+        self.traces = np.zeros((len(horizons_s), n_features))
+        self._gamma_last = np.zeros(len(horizons_s))
+        self._v_old = np.zeros(len(horizons_s))
+
+    def update(
+        self, x_last: Indices, cumulant: float, x: Indices, dt_s: float, rho: float = 1.0
+    ) -> None:
+        """gamma = max(0, 1 - dt/tau); delta <- C + gamma w.x(S) - w.x(S_last);
+        z <- gamma_last lam z + (1 - alpha gamma_last lam z.x(S_last)) x(S_last);
+        w <- w + alpha (delta + V - V_old) z - alpha (V - V_old) x(S_last); rho = 0: z <- 0."""
+        if rho == 0.0:
+            self._gamma_last[:] = 0.0
+            return
+        xl, xs = dense(x_last, self.n_features), dense(x, self.n_features)
+        for h, tau in enumerate(self.horizons_s):
+            gamma = max(0.0, 1.0 - dt_s / tau)
+            w, z = self.weights[h], self.traces[h]
+            v, v_next = float(w @ xl), float(w @ xs)
+            delta = cumulant + gamma * v_next - v
+            decay = self._gamma_last[h] * self.lam
+            v_old = self._v_old[h] if decay > 0.0 else v
+            z = decay * z + (1.0 - self.alpha * decay * float(z @ xl)) * xl
+            self.weights[h] = (
+                w + self.alpha * (delta + v - v_old) * z - self.alpha * (v - v_old) * xl
+            )
+            self.traces[h] = z
+            self._v_old[h], self._gamma_last[h] = v_next, gamma
