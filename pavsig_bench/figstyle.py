@@ -104,6 +104,8 @@ def condition_label(config: Mapping[str, Any]) -> str:
     text = f"{config.get('operator', {}).get('kind', '?')}, {name}"
     if lam is not None:
         text += f"({lam:g})"
+    if learner.get("lookahead_mode") == "learned":
+        return text + ", learned look-ahead"
     k = learner.get("lookahead", 0)
     return text + (f", look-ahead {k}" if k else "")
 

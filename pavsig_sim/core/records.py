@@ -35,7 +35,9 @@ import numpy as np
 from pavsig_sim.core.errors import RecordError
 from pavsig_sim.core.rules import rising_edges
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Older formats the reader still reads (their missing columns filled, see read_record).
+READABLE_VERSIONS = (1, 2)
 
 # (name, type, unit, meaning); type is "float", "int" or "str".
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
@@ -67,12 +69,31 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("cmd_speed_units", "int", "0.114 rpm", "shoulder moving speed sent this tick"),
     ("cmd_velocity_units", "float", "0.114 rpm", "operator's signed shoulder velocity command"),
     ("operator_state", "str", "", "operator phase (e.g. right, backoff_right, left, pause)"),
-)
+    # Format 2: the look-ahead actually used (issue 17, learned look-ahead).
+    ("lookahead_bins", "int", "bin",
+     "look-ahead used to signal: shoulder-position bins ahead in the heading of the state read "
+     "(fixed mode: learner.lookahead; learned mode: the farthest of the bins read)"),
+    ("pred_displacement", "float", "",
+     "learned mode: position GVFs' predicted shoulder displacement over the horizon read, "
+     "normalized position units (1 = the whole range), + = ahead in the heading; nan in fixed "
+     "mode"),
+    ("learned_latency_s", "float", "s",
+     "learned mode: the partner's learned latency from a token to the onset of the reversal it "
+     "causes (0 before the first sample); nan in fixed mode"),
+)  # fmt: skip
 COLUMN_NAMES = tuple(c[0] for c in COLUMNS)
+#: Columns of format 1 (everything before lookahead_bins); a reader fills the rest.
+V1_COLUMNS = 28
 #: The files of a record folder (what a command that writes a record owns there).
 RECORD_FILES = ("meta.json", "ticks.csv", "summary.json", "perf.json")
 _FMT = {"float": "%.10g", "int": "%d", "str": "%s"}
 ROW_FORMAT = ",".join(_FMT[c[1]] for c in COLUMNS) + "\n"
+
+
+def as_recorded(value: float) -> float:
+    """`value` as a float column of a record holds it (``%.10g``): what a replay reads back.
+    Logic that must replay exactly from a record (the learned look-ahead's timing) uses this."""
+    return float(_FMT["float"] % value)
 
 
 def provenance() -> dict[str, Any]:
@@ -313,20 +334,23 @@ def read_record(directory: str | Path) -> Record:
         if not p.exists():
             raise RecordError(f"{p}: missing; {d} is not a pavsig record")
     meta = _read_json(meta_path)
-    if meta.get("format_version") != FORMAT_VERSION:
+    version = meta.get("format_version")
+    if version not in READABLE_VERSIONS:
         raise RecordError(
-            f"{meta_path}: format_version {meta.get('format_version')!r} is not {FORMAT_VERSION}"
+            f"{meta_path}: format_version {version!r} is not one of {READABLE_VERSIONS}"
         )
+    columns_of = COLUMNS if version == FORMAT_VERSION else COLUMNS[:V1_COLUMNS]
+    names = tuple(c[0] for c in columns_of)
     summary = _read_json(d / "summary.json") if (d / "summary.json").exists() else None
     perf = _read_json(d / "perf.json") if (d / "perf.json").exists() else None
     text = ticks_path.read_text(encoding="utf-8")
     lines = text.split("\n")
     header = lines[0].split(",")
-    if tuple(header) != COLUMN_NAMES:
-        missing = [c for c in COLUMN_NAMES if c not in header]
-        extra = [c for c in header if c not in COLUMN_NAMES]
+    if tuple(header) != names:
+        missing = [c for c in names if c not in header]
+        extra = [c for c in header if c not in names]
         raise RecordError(
-            f"{ticks_path}: line 1: header does not match format {FORMAT_VERSION} "
+            f"{ticks_path}: line 1: header does not match format {version} "
             f"(missing {missing}, unexpected {extra})"
         )
     truncated = False
@@ -339,8 +363,8 @@ def read_record(directory: str | Path) -> Record:
         lines.pop()
         truncated = True
     body = lines[1:]
-    n_cols = len(COLUMNS)
-    raw: list[list[str]] = [[] for _ in COLUMNS]
+    n_cols = len(columns_of)
+    raw: list[list[str]] = [[] for _ in columns_of]
     for lineno, line in enumerate(body, start=2):
         fields = line.split(",")
         if len(fields) != n_cols:
@@ -350,12 +374,26 @@ def read_record(directory: str | Path) -> Record:
         for col, value in zip(raw, fields, strict=True):
             col.append(value)
     columns: dict[str, np.ndarray] = {}
-    for (name, kind, _, _), values in zip(COLUMNS, raw, strict=True):
+    for (name, kind, _, _), values in zip(columns_of, raw, strict=True):
         columns[name] = _convert(ticks_path, name, kind, values)
+    if version == 1:
+        columns.update(_format1_fill(meta, len(body)))
     _check_times(ticks_path, columns)
     if summary is not None:
         _check_summary(ticks_path, d / "summary.json", columns, summary)
     return Record(d, meta, columns, summary, perf, truncated)
+
+
+def _format1_fill(meta: dict[str, Any], n: int) -> dict[str, np.ndarray]:
+    """The columns format 1 lacks, as a fixed-mode run writes them: the configured look-ahead
+    (every format-1 run had a fixed one), and nan for what only learned mode predicts."""
+    learner = meta.get("config", {}).get("learner", {})
+    k = learner.get("lookahead", 0) if isinstance(learner, dict) else 0
+    return {
+        "lookahead_bins": np.full(n, int(k) if isinstance(k, int) else 0, dtype=np.int64),
+        "pred_displacement": np.full(n, np.nan),
+        "learned_latency_s": np.full(n, np.nan),
+    }
 
 
 def _check_times(path: Path, columns: dict[str, np.ndarray]) -> None:

@@ -8,9 +8,17 @@ Each :meth:`Signaller.step`, in this order (DESIGN §1):
    ``signalling.cumulant_scale`` x the largest channel's ADC counts;
 3. the prediction used to signal, from the weights *before* this tick's update: the value of the
    visited state, or with look-ahead k of the state k shoulder-position bins ahead in the
-   direction of motion (clipped at the grid's edge);
+   direction of motion (clipped at the grid's edge). k is ``learner.lookahead`` in fixed mode;
+   in learned mode (``learner.lookahead_mode = "learned"``, the paper's S3) the bins up to
+   (and ``learner.lookahead_beyond_bins`` past) the one the arm is predicted to reach before
+   its partner can act on a token are read, and the highest of their predictions signals
+   (:class:`pavsig_sim.loop.lookahead.LearnedLookahead`);
 4. a token if contact or that prediction > ``signalling.threshold`` (source "contact" wins);
-5. the update of every prediction on the state actually visited.
+5. the update of every prediction on the state actually visited (in learned mode the position
+   GVFs and the latency estimate too).
+
+The step function is chosen once, at construction: fixed mode runs the paper's tick and
+nothing else; learned mode its own.
 
 Direction of motion: :class:`pavsig_sim.core.rules.DirectionOfMotion`, by the rule
 ``signalling.direction_rule``. Each tick it gives a *learning direction* (+1, -1, or 0 while
@@ -25,6 +33,7 @@ signaller knows nothing of its kind. ``learner.kind`` names its factory (see
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -33,11 +42,14 @@ import numpy as np
 from pavsig_sim.core.config import Config
 from pavsig_sim.core.errors import ConfigError
 from pavsig_sim.core.protocol import Learner, Observation, Token
+from pavsig_sim.core.records import as_recorded
 from pavsig_sim.core.registry import LEARNERS
 from pavsig_sim.core.rules import DirectionOfMotion, Normaliser, joint_limits
 from pavsig_sim.learners import TileCoder
+from pavsig_sim.loop.lookahead import LearnedLookahead
 
 Source = Literal["contact", "prediction", ""]
+_NAN = float("nan")
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,6 +70,9 @@ class SignalStep:
     shoulder_vel: float
     elbow_pos: float
     elbow_vel: float
+    lookahead_bins: int  # bins ahead in the heading of the (farthest) state read
+    pred_displacement: float  # learned mode: predicted displacement (normalized); nan if fixed
+    learned_latency_s: float  # learned mode: the partner's learned latency (s); nan if fixed
 
     def to_token(self) -> Token | None:
         """The token to deliver, or None."""
@@ -67,7 +82,7 @@ class SignalStep:
         return Token(self.t_s, self.source)
 
 
-# A frozen dataclass's __init__ sets each field through object.__setattr__ (~3.6 us for these 13
+# A frozen dataclass's __init__ sets each field through object.__setattr__ (~3.6 us for 13
 # fields on the lab laptop); setting the slots through their descriptors is the same operation
 # at half the cost, and step() runs every control tick. Field order is SignalStep's.
 _new_object = object.__new__
@@ -77,8 +92,8 @@ _SLOT_SETTERS = tuple(getattr(SignalStep, name).__set__ for name in SignalStep._
 def _signal_step(*values: object) -> SignalStep:
     """SignalStep(*values), without the frozen __init__'s overhead."""
     step = _new_object(SignalStep)
-    (s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12) = _SLOT_SETTERS
-    (v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12) = values
+    (s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12, s13, s14, s15) = _SLOT_SETTERS
+    (v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11, v12, v13, v14, v15) = values
     s0(step, v0)
     s1(step, v1)
     s2(step, v2)
@@ -92,6 +107,9 @@ def _signal_step(*values: object) -> SignalStep:
     s10(step, v10)
     s11(step, v11)
     s12(step, v12)
+    s13(step, v13)
+    s14(step, v14)
+    s15(step, v15)
     return step
 
 
@@ -116,9 +134,12 @@ class Signaller:
         threshold: float,
         cumulant_scale: float,
         contact_threshold_adc: int,
+        learned: LearnedLookahead | None = None,
     ) -> None:
         if lookahead < 0:
             raise ConfigError("learner.lookahead", ">= 0", lookahead)
+        if learned is not None and lookahead:
+            raise ConfigError("learner.lookahead", "0 with a learned look-ahead", lookahead)
         self.learner = learner
         self.coder = coder
         self.normaliser = normaliser
@@ -129,6 +150,13 @@ class Signaller:
         self.contact_threshold_adc = contact_threshold_adc
         self._x_last: list[int] = []  # x(S_last) = 0 at the first tick
         self.ticks = 0
+        #: The learned look-ahead, or None in fixed mode.
+        self.learned = learned
+        # Feature-index step of one shoulder-position bin, where the layout has one (0: use
+        # coder.shift_position).
+        self._bin_step = 0 if coder.layout == "conjunctive" else coder.velocity_bins
+        if learned is not None:
+            self.step = self._step_learned  # type: ignore[method-assign]
 
     @classmethod
     def from_config(cls, cfg: Config, learner: Learner | None = None) -> Signaller:
@@ -145,6 +173,9 @@ class Signaller:
         )
         if learner is None:
             learner = LEARNERS.factory(cfg.learner.kind)(cfg, coder.n_features)
+        learned = None
+        if cfg.learner.lookahead_mode == "learned":
+            learned = LearnedLookahead.from_config(cfg, coder)
         return cls(
             learner,
             coder,
@@ -154,6 +185,7 @@ class Signaller:
             threshold=cfg.signalling.threshold,
             cumulant_scale=cfg.signalling.cumulant_scale,
             contact_threshold_adc=cfg.sensors.contact_threshold_adc,
+            learned=learned,
         )
 
     @property
@@ -164,7 +196,8 @@ class Signaller:
     # ------------------------------------------------------------------ the tick
 
     def step(self, obs: Observation) -> SignalStep:
-        """One tick of Algorithm 1 on `obs`: decide the token, then learn. See module doc."""
+        """One tick of Algorithm 1 on `obs`: decide the token, then learn. See module doc.
+        (Fixed mode; learned mode replaces it with :meth:`_step_learned` at construction.)"""
         sp, sv, ep, ev = self.normaliser.observation(obs)
         x = self.coder.active((sp, ep), (sv, ev))
 
@@ -209,6 +242,84 @@ class Signaller:
             sv,
             ep,
             ev,
+            self.lookahead,
+            _NAN,
+            _NAN,
+        )
+
+    def _step_learned(self, obs: Observation) -> SignalStep:
+        """:meth:`step` with the learned look-ahead: the contact prediction is read at the bin
+        of the predicted position; then the contact learner, the position GVFs and the
+        latency estimate learn from the tick."""
+        sp, sv, ep, ev = self.normaliser.observation(obs)
+        x = self.coder.active((sp, ep), (sv, ev))
+
+        adc_max = max(obs.contact_adc)
+        contact = adc_max > self.contact_threshold_adc
+        cumulant = self.cumulant_scale * adc_max
+        rule = self.direction_rule
+        speed = obs.joints[0].speed_units
+        learning = rule.step(speed)
+        heading = rule.heading
+
+        learner = self.learner
+        learned = self.learned
+        assert learned is not None
+        pred_visited = learner.predict(x, heading)
+        k, displacement = learned.target(x, sp, heading)
+        if k:
+            # The arm crosses every bin up to the one it is predicted to reach: signal on the
+            # highest prediction among them (reading only the last could jump past a contact
+            # area one bin wide, into never-visited bins beyond the wall).
+            predict = learner.predict
+            step = self._bin_step
+            if step:
+                # The shoulder's index moves by one position bin per velocity_bins (per-joint
+                # and shoulder-only layouts; target() keeps k inside the grid).
+                rest = x[1:]
+                first = x[0]
+                pred_signal = -math.inf
+                for j in range(1, k + 1):
+                    v = predict([first + j * heading * step, *rest], heading)
+                    if v > pred_signal:
+                        pred_signal = v
+            else:
+                shift = self.coder.shift_position
+                pred_signal = max(predict(shift(x, j, heading), heading) for j in range(1, k + 1))
+        else:
+            pred_signal = pred_visited
+
+        source: Source
+        if contact:
+            token, source = True, "contact"
+        elif pred_signal > self.threshold:
+            token, source = True, "prediction"
+        else:
+            token, source = False, ""
+
+        # Learn on the visited state, after the token is decided.
+        delta = learner.update(self._x_last, cumulant, x, learning)
+        # Time as the record holds it, so that a replay of the record times alike.
+        learned.observe(as_recorded(obs.t_s), x, sp, speed, heading, token)
+        self._x_last = x
+        self.ticks += 1
+        return _signal_step(
+            obs.t_s,
+            token,
+            source,
+            pred_signal,
+            pred_visited,
+            delta,
+            heading,
+            contact,
+            cumulant,
+            sp,
+            sv,
+            ep,
+            ev,
+            k,
+            displacement,
+            learned.latency.latency_s,
         )
 
     # ------------------------------------------------------------------ for plots

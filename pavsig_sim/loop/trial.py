@@ -140,7 +140,8 @@ def tick_row(
             s.shoulder_pos, s.shoulder_vel, s.elbow_pos, s.elbow_vel,
             adc[0], adc[1], adc[2], int(s.contact), s.cumulant,
             s.pred_signal, s.pred_visited, s.delta, int(s.token), s.source,
-            goal_ticks, speed_units, velocity_units, state)  # fmt: skip
+            goal_ticks, speed_units, velocity_units, state,
+            s.lookahead_bins, s.pred_displacement, s.learned_latency_s)  # fmt: skip
 
 
 def make_operator(cfg: Config, rng: np.random.Generator) -> Operator:

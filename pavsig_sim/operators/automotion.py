@@ -3,7 +3,9 @@
 One motion: move right at `automotion.speed` until a token; back off `automotion.backoff_deg`;
 move left until a token; back off. The sequencer sees a token one control tick after it is
 generated (the trial runner delivers tokens after this tick's command), and tokens that arrive
-while it backs off are ignored, as the sequencer is then executing a position step.
+while it backs off are ignored, as the sequencer is then executing a position step. With
+``automotion.reaction_delay_s`` > 0 the back-off starts that long after the token (a slower
+sequencer); tokens while it is pending are ignored too.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ class Automotion:
         self._token_pending = False
         self._goal: int | None = None
         self._phase_start_s = 0.0
+        self._delay_s = cfg.reaction_delay_s
+        self._act_at_s = 0.0  # when a pending token's back-off starts
         self.motions_done = 0
 
     @property
@@ -39,8 +43,9 @@ class Automotion:
 
     def perceive(self, t_s: float, token: Token) -> None:
         """Remember the token; it ends the current move at the next tick."""
-        if self._phase in (0, 2):
+        if self._phase in (0, 2) and not self._token_pending:
             self._token_pending = True
+            self._act_at_s = t_s + self._delay_s
 
     def _next_phase(self, t_s: float) -> None:
         self._phase = (self._phase + 1) % 4
@@ -51,7 +56,7 @@ class Automotion:
 
     def act(self, t_s: float, shoulder_ticks: int) -> OperatorCommand:
         """Velocity while moving; a position goal while backing off."""
-        if self._phase in (0, 2) and self._token_pending:
+        if self._phase in (0, 2) and self._token_pending and t_s >= self._act_at_s:
             sign = -1 if self._phase == 0 else 1  # back off away from the direction moved
             goal = shoulder_ticks + sign * self._backoff_ticks
             self._goal = min(max(goal, self._min_ticks), self._max_ticks)

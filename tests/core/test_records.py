@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pavsig_sim.core.errors import RecordError
-from pavsig_sim.core.records import COLUMN_NAMES, COLUMNS, RecordWriter, read_record
+from pavsig_sim.core.records import COLUMN_NAMES, COLUMNS, V1_COLUMNS, RecordWriter, read_record
 
 
 def row(t: float, i: int = 0) -> tuple:
@@ -80,7 +80,7 @@ os.kill(os.getpid(), 9)
     ("mutate", "message"),
     [
         (lambda t: t.replace("t_s,", "time,", 1), "line 1: header does not match"),
-        (lambda t: t + "1,2,3\n", "line 5: expected 28 fields, got 3"),
+        (lambda t: t + "1,2,3\n", f"line 5: expected {len(COLUMNS)} fields, got 3"),
         (lambda t: t.replace("\n0.2,", "\nabc,", 1), "line 4: column t_s: expected a number"),
     ],
 )
@@ -161,3 +161,28 @@ def test_a_torn_last_line_is_tolerated_only_while_unfinished(tmp_path) -> None:
     (tmp_path / "r" / "summary.json").write_text(json.dumps({"contacts": 0, "ticks": 3}))
     with pytest.raises(RecordError, match="line 5: incomplete last line"):
         read_record(tmp_path / "r")
+
+
+def test_format_1_records_read_with_the_new_columns_filled(tmp_path) -> None:
+    """A record of format 1 (before the look-ahead columns) still reads: its columns as they
+    were, lookahead_bins the configured (fixed) look-ahead, the learned-mode columns nan."""
+    w = RecordWriter(tmp_path / "r", {"seed": 1, "config": {"learner": {"lookahead": 2}}})
+    for i in range(5):
+        w.append(row(i * 0.1, i))
+    w.close({"contacts": 1})
+    meta_path, ticks = tmp_path / "r" / "meta.json", tmp_path / "r" / "ticks.csv"
+    meta = json.loads(meta_path.read_text())
+    meta["format_version"] = 1
+    meta["columns"] = meta["columns"][:V1_COLUMNS]
+    meta_path.write_text(json.dumps(meta))
+    ticks.write_text(
+        "".join(",".join(line.split(",")[:V1_COLUMNS]) + "\n"
+                for line in ticks.read_text().splitlines())
+    )  # fmt: skip
+    new = read_record(tmp_path / "r")
+    assert tuple(new.columns) == COLUMN_NAMES
+    assert new.columns["lookahead_bins"].tolist() == [2] * 5
+    assert np.isnan(new.columns["pred_displacement"]).all()
+    assert np.isnan(new.columns["learned_latency_s"]).all()
+    np.testing.assert_allclose(new.columns["t_s"], np.arange(5) * 0.1)
+    assert new.columns["operator_state"][0] == "right"
