@@ -19,6 +19,9 @@ Every figure is the median of several timed runs after one untimed warm-up run, 
   wall time (``simulate`` end to end: building the arm, the trial, writing the record), and
   ``tick_overhead_us``, the wall time outside the physics step per control tick.
   ``trial_realtime_factor_python`` is the same trial on the pure-Python loop.
+- ``signaller_us_per_tick_fixed`` / ``..._learned`` and their ratio ``learned_lookahead_cost``:
+  one `Signaller.step` (features, predictions, token rule, every update) with look-ahead 2 and
+  with the learned look-ahead (issue 17: at most 2x), over the same recorded observations.
 - ``sweep_trials_per_min_1_core`` / ``..._all_cores``: full default trials per minute through
   `pavsig sweep`'s local executor (run_sweep: store, fsync, points.csv) with 1 and with all
   cores, on workers already started; the one-off start-up (spawn + import) is reported apart
@@ -280,6 +283,43 @@ def sweep_figures(
         executor.close()
 
 
+# ----------------------------------------------------------------------------- look-ahead
+
+
+def signaller_us_per_tick(motions: int = 20, runs: int = 5) -> tuple[float, float]:
+    """(fixed, learned) median microseconds per `Signaller.step` over the observations of one
+    recorded trial (the human model, learned look-ahead, seed 0, `motions` motions), the two
+    modes timed in alternation on the same stream: the learner side of a control tick
+    (features, predictions, token rule, every update), learned look-ahead (issue 17) beside
+    the paper's fixed one."""
+    from pavsig_sim.core.records import MemorySink
+    from pavsig_sim.loop.replay import observations
+    from pavsig_sim.loop.run import simulate
+    from pavsig_sim.loop.signalling import Signaller
+
+    base = {"operator.kind": "human", "trial.motions": motions}
+    learned = with_values(Config(), {**base, "learner.lookahead_mode": "learned"})
+    sink = MemorySink()
+    simulate(learned, sink=sink)
+    stream = list(observations(sink.to_record()))
+    cfgs = {"fixed": with_values(Config(), {**base, "learner.lookahead": 2}), "learned": learned}
+
+    def once(mode: str) -> float:
+        step = Signaller.from_config(cfgs[mode]).step
+        t0 = time.perf_counter()
+        for obs in stream:
+            step(obs)
+        return (time.perf_counter() - t0) / len(stream) * 1e6
+
+    for mode in cfgs:  # warm-up
+        once(mode)
+    times: dict[str, list[float]] = {"fixed": [], "learned": []}
+    for _ in range(runs):
+        for mode in cfgs:
+            times[mode].append(once(mode))
+    return statistics.median(times["fixed"]), statistics.median(times["learned"])
+
+
 # ----------------------------------------------------------------------------- report
 
 
@@ -296,6 +336,9 @@ FIGURES = (
     ("sweep_trials_per_min_all_cores", "sweep throughput, all cores", "trials/min", None),
     ("sweep_scaling", "sweep scaling, all cores / 1 core", "x", (">=", 1.8)),
     ("sweep_driver_share_all_cores", "sweep driver CPU / trial time", "", ("<=", 0.02)),
+    ("signaller_us_per_tick_fixed", "signaller tick, fixed look-ahead 2", "us", None),
+    ("signaller_us_per_tick_learned", "signaller tick, learned look-ahead", "us", None),
+    ("learned_lookahead_cost", "learned / fixed signaller tick", "x", ("<=", 2.0)),
 )
 
 
@@ -387,6 +430,8 @@ def run_bench(
         "sweep_motions": 5 if quick else 50,
         "sweep_trials_per_job": 2 if quick else 3,
         "sweep_runs": 3,
+        "lookahead_motions": 5 if quick else 20,
+        "lookahead_runs": 3 if quick else 5,
         "warmup_runs": 1,
     }
     load_before = _load_average()
@@ -448,6 +493,11 @@ def run_bench(
         loads.get("sweep_trials_per_min_1_core", 0.0),
         loads.get("sweep_trials_per_min_all_cores", 0.0),
     )
+    note("signaller tick, fixed and learned look-ahead ...")
+    at("signaller_us_per_tick_fixed", "signaller_us_per_tick_learned", "learned_lookahead_cost")
+    fixed, learned = signaller_us_per_tick(s["lookahead_motions"], s["lookahead_runs"])
+    res["signaller_us_per_tick_fixed"], res["signaller_us_per_tick_learned"] = fixed, learned
+    res["learned_lookahead_cost"] = learned / fixed
     res["load_average_at"] = loads
     res["physics_share_method"] = (
         "wall time inside the physics step, by a monotonic clock around each run of "

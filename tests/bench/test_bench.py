@@ -23,6 +23,9 @@ KEYS = (
     "tick_overhead_us",
     "trial_realtime_factor_python",
     "sweep_driver_share_all_cores",
+    "signaller_us_per_tick_fixed",
+    "signaller_us_per_tick_learned",
+    "learned_lookahead_cost",
 )
 TINY = {
     "learner_updates": 300,
@@ -34,6 +37,8 @@ TINY = {
     "sweep_motions": 1,
     "sweep_trials_per_job": 1,
     "sweep_runs": 1,
+    "lookahead_motions": 1,
+    "lookahead_runs": 1,
 }
 
 
