@@ -74,6 +74,7 @@ COMMANDS = [
     "run",
     "plot",
     "reproduce",
+    "lookahead",
     "config",
     "sweep",
     "bench",
