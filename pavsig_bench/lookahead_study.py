@@ -14,8 +14,9 @@ after the warm-up of WARMUP_MOTIONS motions:
 - for each leg (a run of one heading, at least 0.2 s) whose extreme lies in the half toward
   the wall it heads to: the **wall gap**, from its extreme to that wall (deg; the workspace
   given up), and the **lead time** of its warning, the leg's first prediction token in that
-  half: the time the rod would take at its speed then to reach the wall (the wall's contact
-  position from the plant geometry). Medians over legs; looking too far ahead costs workspace;
+  half: the time the rod would take from there to the wall (its contact position from the
+  plant geometry) at the leg's cruising speed. Medians over legs; looking too far ahead costs
+  workspace;
 - the look-ahead used at those warnings (median, bins) and the learned latency.
 
 From those: the smallest fixed k with no repeat touch in any seed, beside the rough prediction
@@ -73,6 +74,8 @@ METRICS = (
     "learned_latency_s",
 )
 DIMS = ("operator", "delay_s", "lookahead")
+# "Near zero": at most one repeat touch in two trials of the full protocol.
+NEAR_ZERO = 0.5
 
 
 def base_delay_s(cfg: Config, partner: str) -> float:
@@ -141,6 +144,8 @@ def measure(rec: Record, cfg: Config) -> dict[str, float]:
     # False tokens: sent from behind the centre, heading for the far wall.
     false = int(np.sum(pred & ((centre - pos) * h > 0)))
     ticks_per_s = np.abs(c["shoulder_speed_units"]) * DEG_PER_S_PER_SPEED_UNIT / DEG_PER_TICK
+    # Moving: faster than twice the still band (signalling.still_speed_units), in ticks/s.
+    moving = 2 * cfg.signalling.still_speed_units * DEG_PER_S_PER_SPEED_UNIT / DEG_PER_TICK
     gaps: list[float] = []
     leads: list[float] = []
     used: list[float] = []
@@ -156,13 +161,16 @@ def measure(rec: Record, cfg: Config) -> dict[str, float]:
         if (extreme - centre) * d <= 0:
             continue
         gaps.append((walls[d] - extreme) * d * DEG_PER_TICK)
-        # The warning that counts: the leg's first prediction token in that half.
+        # The warning that counts: the leg's first prediction token in that half; its lead at
+        # the leg's cruising speed (the median speed while moving: a token in a pause or a
+        # slowdown would otherwise look far ahead).
         near = np.flatnonzero(pred[a:b] & ((pos[a:b] - centre) * d > 0))
+        speeds = ticks_per_s[a:b][ticks_per_s[a:b] > moving]
         if near.size:
             i = a + int(near[0])
             used.append(float(c["lookahead_bins"][i]))
-            if ticks_per_s[i] > 0:
-                leads.append((walls[d] - pos[i]) * d / ticks_per_s[i])
+            if speeds.size:
+                leads.append((walls[d] - pos[i]) * d / float(np.median(speeds)))
     touches = sum(1 for k in s.get("touch_motions", []) if k >= WARMUP_MOTIONS)
     return {
         "touches_after_warmup": float(touches),
@@ -217,6 +225,7 @@ class Verdict:
     partner: str
     delay_s: float
     k_min: int | None  # smallest fixed k with no repeat touch in any seed
+    k_near: int | None  # smallest fixed k with at most NEAR_ZERO repeat touches a trial (mean)
     k_rough: int
     k_best: int
     best: tuple[float, float, float, int]
@@ -240,6 +249,7 @@ def judge(cells: dict[tuple[str, float, str], Cell], cfg: Config) -> list[Verdic
             continue
         touches = {k: c.values["touches_after_warmup"] for k, c in fixed.items()}
         zero = [k for k, v in sorted(touches.items()) if v and max(v) == 0]
+        near = [k for k, v in sorted(touches.items()) if v and float(np.mean(v)) <= NEAR_ZERO]
         means = {k: c.ci("touches_after_warmup") for k, c in fixed.items()}
         k_best = min(means, key=lambda k: (means[k][0], k))
         lt = learned.ci("touches_after_warmup")
@@ -248,6 +258,7 @@ def judge(cells: dict[tuple[str, float, str], Cell], cfg: Config) -> list[Verdic
                 partner,
                 delay,
                 zero[0] if zero else None,
+                near[0] if near else None,
                 rough_k(delay, speeds[partner], bin_deg),
                 k_best,
                 means[k_best],
@@ -291,16 +302,18 @@ def write_report(
     )
     lines += [
         "",
-        "| partner | delay (s) | min fixed k, no repeat touch | rough k | best fixed k | "
-        "its repeat touches | learned: repeat touches | matches best? | learned latency (s) | "
-        "learned look-ahead at tokens (bins) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| partner | delay (s) | min fixed k, no repeat touch | min fixed k, <= 0.5 a trial | "
+        "rough k | best fixed k | its repeat touches | learned: repeat touches | "
+        "matches best? | learned latency (s) | learned look-ahead at warnings (bins) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for v in verdicts:
+        k_min = v.k_min if v.k_min is not None else "none <= 6"
+        k_near = v.k_near if v.k_near is not None else "none <= 6"
         lines.append(
-            f"| {v.partner} | {v.delay_s:.3f} | {v.k_min if v.k_min is not None else 'none <= 6'} "
-            f"| {v.k_rough} | {v.k_best} | {_fmt(v.best)} | {_fmt(v.learned)} | "
-            f"{'yes' if v.matches else '**no**'} | {_fmt(v.latency, 3)} | {_fmt(v.used, 1)} |"
+            f"| {v.partner} | {v.delay_s:.3f} | {k_min} | {k_near} | {v.k_rough} | {v.k_best} "
+            f"| {_fmt(v.best)} | {_fmt(v.learned)} | {'yes' if v.matches else '**no**'} "
+            f"| {_fmt(v.latency, 3)} | {_fmt(v.used, 1)} |"
         )
     n_match = sum(v.matches for v in verdicts)
     lines += [
@@ -312,7 +325,7 @@ def write_report(
         "## Every condition",
         "",
         "| partner | delay (s) | look-ahead | repeat touches | false tokens / motion | "
-        "lead time (s) | wall gap (deg) | look-ahead at tokens (bins) |",
+        "lead time (s) | wall gap (deg) | look-ahead at warnings (bins) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     order = sorted(cells, key=lambda key: (key[0], key[1], _look_order(key[2])))
@@ -351,10 +364,12 @@ def draw(
                for k in looks}  # fmt: skip
     paths = []
 
-    def series(p: str, k: str, metric: str) -> tuple[list[float], list[float], list[float]]:
+    def series(p: str, k: str, metric: str) -> tuple[list[float], list[float], list[list[float]]]:
         xs = sorted(d for (pp, d, kk) in cells if pp == p and kk == k)
         ys = [cells[(p, d, k)].ci(metric) for d in xs]
-        return xs, [y[0] for y in ys], [y[2] - y[0] if not math.isnan(y[2]) else 0.0 for y in ys]
+        lo = [y[0] - y[1] if not math.isnan(y[1]) else 0.0 for y in ys]
+        hi = [y[2] - y[0] if not math.isnan(y[2]) else 0.0 for y in ys]
+        return xs, [y[0] for y in ys], [lo, hi]
 
     fig = figure(12.0, 5.0)
     axes = fig.subplots(1, len(partners), squeeze=False)[0]
@@ -368,7 +383,7 @@ def draw(
         ax.set_ylabel(f"repeat touches after motion {WARMUP_MOTIONS} (count)")
         ax.set_title(f"{p}: repeat touches vs delay")
     legend(fig)
-    fig.suptitle("Fixed look-ahead 0-6 and the learned look-ahead (mean, 95 % upper bound)")
+    fig.suptitle("Fixed look-ahead 0-6 and the learned look-ahead (mean and 95 % interval)")
     paths.append(save(fig, out, FIGURES[0], fmt))
 
     fig = figure(12.0, 5.0)
@@ -378,12 +393,14 @@ def draw(
         xs = [v.delay_s for v in vs]
         ax.plot(xs, [v.k_min if v.k_min is not None else np.nan for v in vs], "o-",
                 color=OKABE_ITO["blue"], label="min fixed k with no repeat touch")  # fmt: skip
+        ax.plot(xs, [v.k_near if v.k_near is not None else np.nan for v in vs], "o--",
+                color=OKABE_ITO["sky_blue"], label="min fixed k, <= 0.5 a trial")  # fmt: skip
         ax.plot(xs, [v.k_rough for v in vs], "s--", color=OKABE_ITO["vermillion"],
                 label="rough k = ceil(speed x delay / bin)")  # fmt: skip
         ax.plot(xs, [v.k_best for v in vs], "^:", color=OKABE_ITO["bluish_green"],
                 label="best fixed k")  # fmt: skip
         ax.errorbar(xs, [v.used[0] for v in vs], color=OKABE_ITO["black"], marker="D",
-                    label="learned: look-ahead at tokens")  # fmt: skip
+                    label="learned: look-ahead at warnings")  # fmt: skip
         ax.set_xlabel("partner's delay: added delay + base (s)")
         ax.set_ylabel("look-ahead (shoulder-position bins)")
         ax.set_title(f"{p}: look-ahead needed vs delay")

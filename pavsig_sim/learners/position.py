@@ -43,6 +43,7 @@ Feature indices must be distinct within one state and in ``[0, n_features)``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from pavsig_sim.learners.td import G_MIN, Indices, check_params, zeros_array
@@ -95,6 +96,7 @@ class PositionGVF:
         self._v_old = [0.0] * n  # V(S) as the last step computed it, before its update
         self._cut = True  # no trace survives (at the start, and after rho = 0)
         self._seen, self._nseen = zeros_array(self.n_features)  # s of learning per feature
+        self._last = n - 1
 
     # ------------------------------------------------------------------ reading
 
@@ -112,22 +114,34 @@ class PositionGVF:
     def experience_s(self, x: Indices) -> float:
         """Seconds of learning the least-learned of the features `x` has had."""
         seen = self._seen
-        return min(seen[j] for j in x)
+        least = math.inf
+        for j in x:
+            if seen[j] < least:
+                least = seen[j]
+        return least
 
     def at(self, x: Indices, horizon_s: float, trust: float = 0.0) -> float:
         """The predicted displacement over `horizon_s` seconds from the state `x`: linear
         between the two learned horizons around it, proportional outside them.
 
-        With `trust` > 0 only horizons up to ``experience_s(x) / trust`` are read (at least
-        the first): a GVF of horizon tau needs experience of the order of tau in a tile before
-        its value there means much, and longer ones are extrapolated from the longest that
-        has had it, in proportion (exact at constant speed)."""
+        With `trust` > 0 only horizons up to ``experience_s(x) / trust`` are read: a GVF of
+        horizon tau needs experience of the order of tau in a tile before its value there
+        means much, and longer ones are extrapolated from the longest that has had it, in
+        proportion (exact at constant speed). If not even the first has, the answer is nan:
+        the GVFs know nothing of this state yet."""
         hs = self.horizons_s
         if horizon_s <= 0.0:
             return 0.0
-        last = len(hs) - 1
+        last = self._last
         if trust > 0.0:
-            limit = self.experience_s(x) / trust
+            seen = self._seen
+            limit = math.inf
+            for j in x:
+                if seen[j] < limit:
+                    limit = seen[j]
+            limit /= trust
+            if limit < hs[0]:
+                return math.nan
             while last > 0 and hs[last] > limit:
                 last -= 1
         i = 0

@@ -16,15 +16,19 @@ look-ahead". Here the system learns it from what it sees itself, every tick:
   predictions); and the pauses a person makes before some extremes would shorten it for the
   motions without one (the paper's one LA4 contact came in "one straight shot", without the
   pauses before the extreme that some motions had).
-- **how long the partner takes**: :class:`LatencyEstimator` times, for each prediction token
-  sent while the arm moves, the delay until the shoulder visibly slows (its speed toward the
-  way it was going falls below ``latency_onset_fraction`` of the speed at the token) in a
-  slowdown that ends in a reversal, and the distance from there to the extreme of that
-  reversal (the servo's stopping distance). It is never told the operator's delays.
+- **how long the partner takes**: :class:`LatencyEstimator` finds the shoulder's reversals,
+  extrapolates each one's slowdown back to its onset (when the partner began to act) and times
+  it from the unambiguous token before it (the first since the last reversal, after a quiet
+  second); the distance from the onset to the reversal's extreme is the servo's stopping
+  distance. It is never told the operator's delays.
 - **the controller**: the predicted position is the present position, plus the position GVFs'
   displacement over the horizon ``latency + latency_margin_sd x its spread``, plus the stopping
-  distance; the contact prediction is read at that position's bin (same velocity bin and elbow
-  cells, as a fixed look-ahead reads), and Algorithm 1 signals on it with the same threshold.
+  distance. The contact prediction is read over every bin from the next one to
+  ``lookahead_beyond_bins`` past the predicted position's (same velocity bin and elbow cells,
+  as a fixed look-ahead reads): the arm visits the bin where it is predicted to stop, and a
+  prediction decays in visited bins, so the nearest bin it is predicted not to reach is the
+  one to trust; and it crosses every bin on the way, so the highest of them signals, with
+  Algorithm 1's threshold. docs/learned_lookahead.md gives what each part does.
 
 Everything here sees only what the signaller sees: the tokens it decided, the shoulder's
 readings and the features. It is loop-level logic (the learners stay pure numerics).
@@ -110,6 +114,7 @@ class LatencyEstimator:
         if not 0.0 < onset_fraction < _NEAR_FULL:
             raise ValueError(f"onset_fraction: expected 0 < f < {_NEAR_FULL}, got {onset_fraction}")
         self.still = max(1, int(still_speed_units))
+        self._moving = 2 * self.still  # a cruising speed above this counts as moving
         self.norm_per_unit_s = float(norm_per_unit_s)
         self.onset_fraction = float(onset_fraction)
         self.window = max(1, int(window))
@@ -162,6 +167,14 @@ class LatencyEstimator:
     ) -> None:
         """One tick: whether a token was sent; the shoulder's present speed (units), heading
         and position."""
+        if not (token or self._token_prev or self._slowing or self._react_h) and heading == self._h:
+            # Cruising with no token about (most ticks): only the cruising speed moves.
+            v = speed_units * heading
+            cruise = self._cruise
+            if v >= _NEAR_FULL * cruise or cruise <= self._moving:
+                self._cruise = cruise + _SMOOTH * (v - cruise)
+                self._t_prev, self._v_prev, self._p_prev = t_s, v, pos_norm
+                return
         t_prev, v_prev, p_prev = self._t_prev, self._v_prev, self._p_prev
         onset = token and not self._token_prev
         self._token_prev = token
@@ -187,7 +200,7 @@ class LatencyEstimator:
             self._last_on_s = t_s
         hi = _NEAR_FULL * cruise
         if not self._slowing:
-            if v >= hi or cruise <= 2 * self.still:
+            if v >= hi or cruise <= self._moving:
                 self._cruise = cruise + _SMOOTH * (v - cruise)
                 return
             # The 80 % crossing, interpolated between this tick and the last.
@@ -283,6 +296,7 @@ class LearnedLookahead:
         self.on_policy = bool(on_policy)
         self.every_ticks = max(1, int(every_ticks))
         self._anchor: tuple[list[int], float, float] | None = None  # (x, position, time)
+        self._cut = False  # the GVFs' traces were cut and nothing learned since
         self._since = 0
 
     @classmethod
@@ -322,15 +336,26 @@ class LearnedLookahead:
         lat = self.latency
         return lat.latency_s + self.margin_sd * lat.spread_s
 
-    def target(self, x: list[int], pos_norm: float, heading: int) -> tuple[int, float]:
+    def target(
+        self, x: list[int], pos_norm: float, heading: int, speed_units: int
+    ) -> tuple[int, float]:
         """(k, displacement) for a tick's state: k is how many shoulder-position bins ahead in
         the heading the contact prediction is read to (the predicted position's bin plus
         `beyond_bins`, clipped at the grid's edge; >= 0), and the displacement the position
         GVFs predict ahead over the horizon (normalized units, + = the way the arm heads).
-        The predicted position is now plus that displacement and the stopping distance."""
+        The predicted position is now plus that displacement and the stopping distance.
+
+        In a state the GVFs have not yet learned (not even their first horizon: see
+        `PositionGVF.at`), the displacement is the present speed held for the horizon."""
         lat = self.latency
         horizon = lat.latency_s + self.margin_sd * lat.spread_s
-        disp = self.gvf.at(x, horizon, self.trust) if horizon > 0.0 else 0.0
+        if horizon > 0.0:
+            disp = self.gvf.at(x, horizon, self.trust)
+            if disp != disp:  # nan: nothing learned here yet
+                ahead_units = speed_units * heading
+                disp = ahead_units * lat.norm_per_unit_s * horizon if ahead_units > 0 else 0.0
+        else:
+            disp = 0.0
         n = self.position_bins
         ahead = pos_norm + heading * (disp + lat.stop_norm)
         b = int(pos_norm * n) if pos_norm > 0.0 else 0
@@ -354,11 +379,14 @@ class LearnedLookahead:
         lat = self.latency
         lat.step(t_s, token, speed_units, heading, pos_norm)
         anchor = self._anchor
-        if anchor is None or (not self.on_policy and (lat.reacting or lat.slowing)):
-            if anchor is not None:
+        # (the estimator's state read directly: this runs every control tick)
+        if anchor is None or (not self.on_policy and (lat._react_h or lat._slowing)):
+            if anchor is not None and not self._cut:
                 self.gvf.update(anchor[0], 0.0, x, 0.0, 0.0)
+                self._cut = True
             self._anchor, self._since = (x, pos_norm, t_s), 0
             return
+        self._cut = False
         self._since += 1
         if self._since >= self.every_ticks:
             x0, p0, t0 = anchor

@@ -248,9 +248,12 @@ class Signaller:
         )
 
     def _step_learned(self, obs: Observation) -> SignalStep:
-        """:meth:`step` with the learned look-ahead: the contact prediction is read at the bin
-        of the predicted position; then the contact learner, the position GVFs and the
-        latency estimate learn from the tick."""
+        """:meth:`step` with the learned look-ahead: the contact prediction is read over the
+        bins up to (and past) the predicted position's; then the contact learner, the position
+        GVFs and the latency estimate learn from the tick.
+
+        Its first and last lines repeat step()'s on purpose: one function per mode keeps the
+        paper's fixed tick free of any learned-mode branch or call."""
         sp, sv, ep, ev = self.normaliser.observation(obs)
         x = self.coder.active((sp, ep), (sv, ev))
 
@@ -266,7 +269,7 @@ class Signaller:
         learned = self.learned
         assert learned is not None
         pred_visited = learner.predict(x, heading)
-        k, displacement = learned.target(x, sp, heading)
+        k, displacement = learned.target(x, sp, heading, speed)
         if k:
             # The arm crosses every bin up to the one it is predicted to reach: signal on the
             # highest prediction among them (reading only the last could jump past a contact

@@ -24,7 +24,8 @@ from tests.bench.test_compare import pavsig
 
 HERE = Path(__file__).resolve().parent
 COMMANDS = [
-    ["run"], ["plot"], ["reproduce"], ["sweep"], ["bench"], ["compare"], ["replay"],
+    ["run"], ["plot"], ["reproduce"], ["lookahead-study"], ["sweep"], ["bench"], ["compare"],
+    ["replay"],
     ["import"], ["export"], ["calibrate"], ["config"], ["config", "show"], ["config", "keys"],
     ["hw"], ["hw", "emulate"], ["hw", "run"], ["plant"], ["plant", "show"],
 ]  # fmt: skip

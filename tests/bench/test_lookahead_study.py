@@ -25,7 +25,7 @@ def test_judge_finds_min_and_best_k_and_applies_the_match_rule() -> None:
     cells[("human", 0.5, "learned")] = cell(9, 9, 8)
     by = {v.partner: v for v in ls.judge(cells, Config())}
     seq, human = by["sequencer"], by["human"]
-    assert (seq.k_min, seq.k_best) == (2, 2) and seq.matches
+    assert (seq.k_min, seq.k_near, seq.k_best) == (2, 2, 2) and seq.matches
     assert human.k_min is None and human.k_best == 0 and not human.matches  # 8.7 > 6
     # 40 units = 27.4 deg/s; 0.3 s -> 8.2 deg = 1.46 bins of 5.62 deg -> 2
     assert seq.k_rough == 2 and ls.rough_k(0.004, 40, 5.618) == 1
