@@ -10,6 +10,11 @@ model changes often), the event log's touch rule (on the few ticks where it can 
 anything), the loop clock's and the sensors' random draws (a block at a time), the audio
 cue's delivery. docs/performance.md has the measurements behind these choices.
 
+The compiled tick covers fixed look-ahead only, and writes the learned look-ahead's record
+columns as fixed mode does (``lookahead_bins`` = learner.lookahead, ``pred_displacement`` and
+``learned_latency_s`` nan). ``learner.lookahead_mode = "learned"`` (issue 17: position GVFs,
+the latency estimate) runs on the Python loop, and perf.json's ``path_reason`` says so.
+
 The Python code stays the reference. The compiled twin follows it expression by expression
 and is held to byte-identical records by tests/loop/test_fast.py; it drives the very objects
 the Python path builds (the pymunk space, the learners' arrays, the operator), so their

@@ -11,6 +11,7 @@ import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from pavsig_sim.core.config import Config, with_values
@@ -76,12 +77,15 @@ def test_both_paths_write_byte_identical_records(tmp_path: Path, name: str) -> N
 
 @compiled
 def test_both_paths_give_the_same_rows_in_memory() -> None:
-    """A MemorySink gets equal row tuples, with the same Python types, from both loops."""
+    """A MemorySink gets equal row tuples, with the same Python types, from both loops (as
+    reprs: a float's repr gives it back exactly, and nan, which fixed mode writes in the
+    learned look-ahead's columns, equals only itself)."""
     sinks = {p: MemorySink() for p in ("python", "compiled")}
     for path, sink in sinks.items():
         simulate(cfg(**{"operator.kind": "human"}), sink=sink, path=path)
     py, co = sinks["python"].rows, sinks["compiled"].rows
-    assert py == co and len(py) > 100
+    assert list(map(repr, py)) == list(map(repr, co)) and len(py) > 100
+    assert math.isnan(co[50][-1]) and co[50][-3] == 0  # fixed mode, look-ahead 0
     assert [type(v) for v in co[50]] == [type(v) for v in py[50]]
 
 
@@ -234,7 +238,9 @@ def test_compiled_kernel_speaks_as_the_python_one() -> None:
 
 @compiled
 def test_pavsig_run_takes_the_compiled_path(tmp_path: Path) -> None:
-    """`pavsig run` (with its progress sink) runs the compiled loop; perf.json says so."""
+    """`pavsig run` (with its progress sink) runs the compiled loop; perf.json says so, and the
+    record holds every column of its format, the learned look-ahead's as fixed mode writes
+    them (a column the compiled tick lacked would send every run to the Python loop)."""
     import json
     import subprocess
     import sys
@@ -261,3 +267,14 @@ def test_pavsig_run_takes_the_compiled_path(tmp_path: Path) -> None:
     assert json.loads(done.stdout.splitlines()[-1])["path"] == "compiled"
     assert json.loads((out / "perf.json").read_text())["path"] == "compiled"
     assert "warning" not in done.stderr
+    header = (out / "ticks.csv").read_text().split("\n", 1)[0].split(",")
+    assert header[-3:] == ["lookahead_bins", "pred_displacement", "learned_latency_s"]
+    rec = read_record(out)
+    assert set(rec.columns["lookahead_bins"]) == {rec.meta["config"]["learner"]["lookahead"]}
+    assert all(np.isnan(rec.columns[c]).all() for c in ("pred_displacement", "learned_latency_s"))
+
+
+def test_learned_lookahead_runs_in_python_and_says_why() -> None:
+    """Learned mode (issue 17) is not compiled: it runs the Python loop, perf says why."""
+    s = simulate(cfg(**{"trial.motions": 1, "learner.lookahead_mode": "learned"}))
+    assert s["path"] == "python" and "lookahead_mode 'learned'" in s["path_reason"]

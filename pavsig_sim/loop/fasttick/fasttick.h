@@ -146,9 +146,10 @@ PyObject *learner_state(Learner *l);
 
 /* Fields a tick row can hold, by kind; FIELDS (rows.c) names them as records.COLUMNS does. */
 enum { F_T, F_OBS_T, F_SP, F_SV, F_EP, F_EV, F_CUMULANT, F_PRED_SIGNAL, F_PRED_VISITED,
-       F_DELTA, F_VELOCITY, N_FLOAT };
+       F_DELTA, F_VELOCITY, F_PRED_DISPLACEMENT, F_LEARNED_LATENCY, N_FLOAT };
 enum { I_MOTION, I_DIRECTION, I_SH_TICKS, I_SH_SPEED, I_SH_LOAD, I_EL_TICKS, I_EL_SPEED,
-       I_EL_LOAD, I_ADC_L, I_ADC_R, I_ADC_B, I_CONTACT, I_TOKEN, I_GOAL, I_SPEED, N_INT };
+       I_EL_LOAD, I_ADC_L, I_ADC_R, I_ADC_B, I_CONTACT, I_TOKEN, I_GOAL, I_SPEED,
+       I_LOOKAHEAD_BINS, N_INT };
 enum { S_SOURCE, S_STATE, N_STR };
 
 typedef struct {

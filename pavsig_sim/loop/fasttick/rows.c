@@ -43,6 +43,10 @@ static const Field FIELDS[] = {
     {"cmd_speed_units", 'i', I_SPEED},
     {"cmd_velocity_units", 'f', F_VELOCITY},
     {"operator_state", 's', S_STATE},
+    /* format 2 (issue 17), as fixed mode writes them: the twin covers fixed mode only */
+    {"lookahead_bins", 'i', I_LOOKAHEAD_BINS},
+    {"pred_displacement", 'f', F_PRED_DISPLACEMENT},
+    {"learned_latency_s", 'f', F_LEARNED_LATENCY},
 };
 #define N_FIELDS ((Py_ssize_t)(sizeof(FIELDS) / sizeof(FIELDS[0])))
 

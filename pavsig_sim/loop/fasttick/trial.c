@@ -377,6 +377,10 @@ static int append_row(TrialObject *T, double t, long long motion, const Reading 
     w->f[F_CUMULANT] = s->cumulant; w->f[F_PRED_SIGNAL] = s->pred_signal;
     w->f[F_PRED_VISITED] = s->pred_visited; w->f[F_DELTA] = s->delta;
     w->f[F_VELOCITY] = velocity;
+    /* Fixed mode, as Signaller.step writes it: the configured look-ahead, and nan for what
+     * only the learned look-ahead predicts (fast.not_covered keeps learned mode in Python). */
+    w->f[F_PRED_DISPLACEMENT] = NAN; w->f[F_LEARNED_LATENCY] = NAN;
+    w->i[I_LOOKAHEAD_BINS] = T->learner.lookahead;
     w->i[I_MOTION] = motion; w->i[I_DIRECTION] = s->heading;
     w->i[I_SH_TICKS] = r->pos[0]; w->i[I_SH_SPEED] = r->speed[0]; w->i[I_SH_LOAD] = r->load[0];
     w->i[I_EL_TICKS] = r->pos[1]; w->i[I_EL_SPEED] = r->speed[1]; w->i[I_EL_LOAD] = r->load[1];
