@@ -196,6 +196,8 @@ def _automotion_spec(operator: Any) -> dict[str, Any] | None:
         "has_goal": int(operator._goal is not None),
         "goal": operator._goal if operator._goal is not None else 0,
         "phase_start_s": operator._phase_start_s,
+        "reaction_delay_s": operator._delay_s,
+        "act_at_s": operator._act_at_s,
         "motions_done": operator.motions_done,
         "tolerance_ticks": automotion.BACKOFF_TOLERANCE_TICKS,
         "timeout_s": automotion.BACKOFF_TIMEOUT_S,
@@ -282,10 +284,11 @@ def _adopt(parts: TrialSetup, state: dict[str, Any]) -> None:
     auto = state["automotion"]
     if auto is not None:
         op: Any = parts.operator
-        op._phase, op._token_pending, op._phase_start_s = (
+        op._phase, op._token_pending, op._phase_start_s, op._act_at_s = (
             auto["phase"],
             auto["token_pending"],
             auto["phase_start_s"],
+            auto["act_at_s"],
         )
         op._goal = auto["goal"] if auto["has_goal"] else None
         op.motions_done = auto["motions_done"]

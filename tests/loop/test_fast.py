@@ -44,6 +44,8 @@ CONDITIONS: dict[str, dict[str, object]] = {
     "rigid-walls": {"plant.contact_compliance_m_per_n": 0.0},
     "trace-cutoff": {"learner.trace_cutoff": 0.05},
     "time-cap": {"trial.max_time_s": 2.0},
+    # a slower sequencer (issue 17's study): tokens while its back-off is pending are ignored
+    "slow-sequencer-la1": {"automotion.reaction_delay_s": 0.3, "learner.lookahead": 1},
 }
 
 

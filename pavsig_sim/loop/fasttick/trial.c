@@ -18,6 +18,7 @@ typedef struct {
     long long speed, min_ticks, max_ticks, backoff_ticks, goal, motions_done, tolerance;
     int phase, pending, has_goal;
     double phase_start_s, timeout_s;
+    double delay_s, act_at_s;  /* automotion.reaction_delay_s; when a pending back-off starts */
 } Automotion;
 
 static void auto_next_phase(Automotion *a, double t_s)
@@ -32,7 +33,7 @@ static void auto_next_phase(Automotion *a, double t_s)
 static void auto_act(Automotion *a, double t_s, long long shoulder, double *velocity,
                      int *has_goal, long long *goal, long long *speed, int *state)
 {
-    if ((a->phase == 0 || a->phase == 2) && a->pending) {
+    if ((a->phase == 0 || a->phase == 2) && a->pending && t_s >= a->act_at_s) {
         long long sign = a->phase == 0 ? -1 : 1;
         long long g = shoulder + sign * a->backoff_ticks;
         g = g > a->min_ticks ? g : a->min_ticks;   /* max(goal, min) */
@@ -136,7 +137,9 @@ static int init_operator(TrialObject *T, PyObject *spec)
         spec_double(auto_spec, "phase_start_s", &a->phase_start_s) < 0 ||
         spec_long(auto_spec, "motions_done", &a->motions_done) < 0 ||
         spec_long(auto_spec, "tolerance_ticks", &a->tolerance) < 0 ||
-        spec_double(auto_spec, "timeout_s", &a->timeout_s) < 0)
+        spec_double(auto_spec, "timeout_s", &a->timeout_s) < 0 ||
+        spec_double(auto_spec, "reaction_delay_s", &a->delay_s) < 0 ||
+        spec_double(auto_spec, "act_at_s", &a->act_at_s) < 0)
         return -1;
     a->phase = (int)phase;
     a->pending = pending != 0;
@@ -352,7 +355,10 @@ static int call_note(TrialObject *T, double t, long long motion, const Signal *s
 static int deliver(TrialObject *T, double t, int source)
 {
     if (T->auto_op && !T->audio) {  /* Automotion.perceive */
-        if (T->a.phase == 0 || T->a.phase == 2) T->a.pending = 1;
+        if ((T->a.phase == 0 || T->a.phase == 2) && !T->a.pending) {
+            T->a.pending = 1;
+            T->a.act_at_s = T->kernel->now + T->a.delay_s;
+        }
         return 0;
     }
     PyObject *token = PyObject_CallFunction(T->token_cls, "ds", t, SOURCES[source]);
@@ -514,10 +520,11 @@ static PyObject *trial_state(TrialObject *T, PyObject *Py_UNUSED(ignored))
     if (signaller == NULL) { Py_DECREF(plant); return NULL; }
     PyObject *op;
     if (T->auto_op) {
-        op = Py_BuildValue("{s:i,s:O,s:L,s:O,s:d,s:L}", "phase", T->a.phase, "token_pending",
+        op = Py_BuildValue("{s:i,s:O,s:L,s:O,s:d,s:L,s:d}", "phase", T->a.phase, "token_pending",
                            T->a.pending ? Py_True : Py_False, "goal", T->a.goal, "has_goal",
                            T->a.has_goal ? Py_True : Py_False, "phase_start_s",
-                           T->a.phase_start_s, "motions_done", T->a.motions_done);
+                           T->a.phase_start_s, "motions_done", T->a.motions_done, "act_at_s",
+                           T->a.act_at_s);
     } else {
         op = Py_None;
         Py_INCREF(op);
