@@ -156,3 +156,28 @@ def test_tornado_axes_carry_units() -> None:
     fig = _robustness_figures()["tornado"]
     label = fig.axes[0].get_xlabel()
     assert label.endswith(")") and label.rsplit("(", 1)[1][:-1] in known_units()
+
+
+def test_every_range_end_and_level_builds_a_plant() -> None:
+    """No value the robustness design can ask for (each range's two ends, each level) makes a
+    plant the simulator refuses: a refused one loses that setting's trials (the first run lost
+    two samples' to a compliance too soft for the physics step). The ends, and a value just
+    inside each (0 is rigid, a valid special case, where 1e-7 m/N is not), stand for the
+    Latin-hypercube samples between them."""
+    from pavsig_bench.reproduce.robustness import leaves_of
+    from pavsig_sim.core.seeding import spawn_rngs
+    from pavsig_sim.plant import SimArm
+
+    base = Config()
+    for param in load().robustness["parameter"]:
+        lo, hi = param.get("range", (None, None))
+        inside = (
+            ()
+            if lo is None or isinstance(lo, int)
+            else (lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))
+        )
+        for value in (*param.get("range", ()), *inside, *param["levels"]):
+            leaves = leaves_of(base, {param["key"]: value})
+            cfg = with_values(base, leaves)
+            rngs = spawn_rngs(cfg.seed)
+            SimArm(cfg, rngs["plant"], rngs["sensors"])  # raises ConfigError if refused
