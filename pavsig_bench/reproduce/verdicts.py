@@ -107,7 +107,12 @@ def judge(
     boot = boot[~np.isnan(boot)]
     if boot.size == 0 or math.isnan(est):
         return Verdict(claim.id, est, nan, nan, claim.threshold, claim.direction, n, OPEN, sizes)
-    lo, hi = (float(q) for q in np.percentile(boot, [2.5, 97.5]))
+    with np.errstate(invalid="ignore"):
+        lo, hi = (float(q) for q in np.percentile(boot, [2.5, 97.5]))
+    if math.isnan(lo) or math.isnan(hi):
+        # A ratio whose denominator resampled to 0 is +-inf there; interpolating between two
+        # infinite order statistics gives inf - inf = nan. The nearest one is the bound.
+        lo, hi = (float(q) for q in np.percentile(boot, [2.5, 97.5], method="nearest"))
     # The estimate always lies inside its interval (a nonlinear statistic's percentile
     # interval may miss it by a hair); widening never makes a verdict bolder.
     lo, hi = min(lo, est), max(hi, est)

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pavsig_bench.reproduce.claims import ClaimSpec
@@ -41,6 +41,8 @@ def consistent(v) -> bool:
     st.floats(-20, 20),
     st.lists(trials, min_size=3, max_size=3),
 )
+# Found by this test: a ratio whose denominator resamples to 0 (an upper bound of +inf).
+@example("ratio", ">", 0.0, [[0.0, 1.0], [0.0, 1.0], []])
 def test_every_verdict_matches_its_interval_threshold_and_direction(stat, direction, thr, data):
     """For synthetic per-trial measures of any statistic, the verdict is exactly what the
     interval says against the threshold in the rule's direction, and the estimate lies in its
