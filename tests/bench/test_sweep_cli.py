@@ -290,28 +290,6 @@ def test_kill_and_resume_loses_nothing_and_duplicates_nothing(tmp_path) -> None:
     assert comparable(final) == comparable(rows(clean))
 
 
-def test_ctrl_c_keeps_finished_rows_and_says_how_to_resume(tmp_path) -> None:
-    """SIGINT to the driver stops the sweep with exit 130, keeps the rows, and says to re-run."""
-    out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": f"{HERE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
-    proc = subprocess.Popen(
-        _cli(out, "--quiet"), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    summary = out / "summary.csv"
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        if summary.exists() and summary.read_text().count("\n") > 4:
-            break
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 130, stderr
-    assert "run the same command again to resume" in stderr
-    assert "Traceback" not in stderr
-    kept = rows(out)
-    assert 4 <= len(kept) < N_TRIALS and len({(r["point"], r["seed"]) for r in kept}) == len(kept)
-
-
 def _stat(pid: int) -> list[str] | None:
     """A process's /proc stat fields after its name (state, parent, ...); None once gone."""
     try:
@@ -337,9 +315,11 @@ def _children(pid: int) -> set[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
-def test_sigterm_to_the_driver_stops_its_workers_and_keeps_rows(tmp_path) -> None:
-    """`kill` (or a scheduler's time limit) sends SIGTERM to the driver alone: it stops as for
-    Ctrl-C (exit 130, rows kept, how to resume) and leaves no worker process behind."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
+def test_a_stop_signal_keeps_rows_stops_workers_and_says_how_to_resume(tmp_path, sig) -> None:
+    """Ctrl-C, or SIGTERM to the driver alone (`kill`, a scheduler's time limit), stops the
+    sweep with exit 130, keeps the finished rows, says to re-run, and leaves no worker
+    process behind."""
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": f"{HERE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     proc = subprocess.Popen(
@@ -353,15 +333,15 @@ def test_sigterm_to_the_driver_stops_its_workers_and_keeps_rows(tmp_path) -> Non
         time.sleep(0.02)
     workers = _children(proc.pid)
     assert workers, "the sweep's workers were not found"
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "run the same command again to resume" in stderr
     assert "Traceback" not in stderr
     kept = rows(out)
-    assert 4 <= len(kept) < N_TRIALS
+    assert 4 <= len(kept) < N_TRIALS and len({(r["point"], r["seed"]) for r in kept}) == len(kept)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.05)
     left = [w for w in workers if _alive(w)]
-    assert not left, f"worker processes left running after SIGTERM: {left}"
+    assert not left, f"worker processes left running after {sig.name}: {left}"
