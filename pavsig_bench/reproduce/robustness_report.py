@@ -305,8 +305,10 @@ def tornado(claims: Claims, results: Sequence[SettingResult], claim: ClaimSpec) 
         est = [v.estimate for _, v in levels if not math.isnan(v.estimate)]
         if est and not math.isnan(base.estimate):
             lo, hi = min([*est, base.estimate]), max([*est, base.estimate])
-            ax.barh(y, hi - lo, left=lo, height=0.5, color=OKABE_ITO["sky_blue"], alpha=0.5,
-                    label="range over the levels")  # fmt: skip
+            bars = ax.barh(y, hi - lo, left=lo, height=0.5, color=OKABE_ITO["sky_blue"],
+                           alpha=0.5, label="range over the levels")  # fmt: skip
+            for bar in bars:  # a bar's ends are "sticky": the margin would clip the end markers
+                bar.sticky_edges.x.clear()
         for i, (level, v) in enumerate(levels):
             if math.isnan(v.estimate):
                 continue

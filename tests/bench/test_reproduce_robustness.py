@@ -158,6 +158,17 @@ def test_tornado_axes_carry_units() -> None:
     assert label.endswith(")") and label.rsplit("(", 1)[1][:-1] in known_units()
 
 
+def test_tornado_markers_stand_inside_the_axes() -> None:
+    """The extreme levels' markers are drawn inside the axis, not on its edge, half cut off."""
+    from tests.bench.test_figures import _robustness_figures
+
+    ax = _robustness_figures()["tornado"].axes[0]
+    xs = [x for line in ax.get_lines() if line.get_marker() == "o" for x in line.get_xdata()]
+    lo, hi = ax.get_xlim()
+    pad = 0.02 * (hi - lo)
+    assert xs and lo + pad < min(xs) and max(xs) < hi - pad, (lo, hi, min(xs), max(xs))
+
+
 def test_every_range_end_and_level_builds_a_plant() -> None:
     """No value the robustness design can ask for (each range's two ends, each level) makes a
     plant the simulator refuses: a refused one loses that setting's trials (the first run lost
