@@ -155,6 +155,11 @@ def test_stale_sensor_holds_the_arm(
     virtual_arm.arduino.pause()
     drive(plant, LOADED.sensor_stale_s * 3)  # the loop keeps going; only the sensor went quiet
     assert_held_fault(plant, "stale_sensor", "newest sample is")
+    # The kinematic arm moves only when something samples it, and the paused Arduino was what
+    # did between bus transactions: the hold's goal is the position read just before it was
+    # written, so on a busy machine the frozen arm stood a few ticks past it. A real servo
+    # keeps moving; let the sampling (and so the arm's clock) go on before judging the hold.
+    virtual_arm.arduino.pause(False)
     assert held(kinematic)
 
 
