@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from hardware_bridge.dynamixel.protocol1 import ErrorBit
 from pavsig_sim.core.errors import ConfigError
 
 FAULT_KINDS = (
@@ -41,7 +42,11 @@ def inject(arm: Any, kind: str) -> None:
     actions = {
         "timeout": lambda: bus.timeouts(1000),
         "checksum": lambda: bus.corrupt(1000),
-        "error-bits": lambda: bus.set_error_bits(1, 0x04),  # overheating on the shoulder
+        # An input-voltage error on the shoulder. It is not in the factory Shutdown mask (36:
+        # overheating + overload), so the servo reports it and keeps its torque: the bridge
+        # must fault on the report alone. (Overheating would also shut the servo down at its
+        # next write, so the fault seen would depend on whether a read or a write came first.)
+        "error-bits": lambda: bus.set_error_bits(1, ErrorBit.INPUT_VOLTAGE),
         "shutdown": lambda: bus.shutdown(1),
         "disconnect-bus": bus.disconnect,
         "disconnect-sensor": ard.disconnect,
