@@ -113,6 +113,16 @@ def _signal_step(*values: object) -> SignalStep:
     return step
 
 
+def _token(contact: bool, pred_signal: float, threshold: float) -> tuple[bool, Source]:
+    """Algorithm 1's token rule, for both modes: a contact signals first, else a signalling
+    prediction above the threshold."""
+    if contact:
+        return True, "contact"
+    if pred_signal > threshold:
+        return True, "prediction"
+    return False, ""
+
+
 class Signaller:
     """Algorithm 1's observe / predict / token / update, for the shoulder-elbow Bento Arm.
 
@@ -216,13 +226,7 @@ class Signaller:
         else:
             pred_signal = pred_visited
 
-        source: Source
-        if contact:
-            token, source = True, "contact"
-        elif pred_signal > self.threshold:
-            token, source = True, "prediction"
-        else:
-            token, source = False, ""
+        token, source = _token(contact, pred_signal, self.threshold)
 
         # Learn on the visited state, after the token is decided.
         delta = learner.update(self._x_last, cumulant, x, learning)
@@ -252,8 +256,8 @@ class Signaller:
         bins up to (and past) the predicted position's; then the contact learner, the position
         GVFs and the latency estimate learn from the tick.
 
-        Its first and last lines repeat step()'s on purpose: one function per mode keeps the
-        paper's fixed tick free of any learned-mode branch or call."""
+        Its first lines repeat step()'s on purpose: one function per mode keeps the paper's
+        fixed tick free of any learned-mode branch or call."""
         sp, sv, ep, ev = self.normaliser.observation(obs)
         x = self.coder.active((sp, ep), (sv, ev))
 
@@ -292,13 +296,7 @@ class Signaller:
         else:
             pred_signal = pred_visited
 
-        source: Source
-        if contact:
-            token, source = True, "contact"
-        elif pred_signal > self.threshold:
-            token, source = True, "prediction"
-        else:
-            token, source = False, ""
+        token, source = _token(contact, pred_signal, self.threshold)
 
         # Learn on the visited state, after the token is decided.
         delta = learner.update(self._x_last, cumulant, x, learning)
