@@ -17,6 +17,11 @@ each direction the two runs' values are compared as distributions:
   (95% bootstrap [0.09, 0.21])"). Read it as the spread of the estimate, not as a test (that
   is what the noise floor and a seed-to-seed baseline are for).
 
+A spread term (``SPREAD_TERMS``: ``leg_spread``, the leg durations) is judged by its spread
+alone (:func:`spread_distance`): a W1 over the pooled sd barely moves when only the sd does
+(0.31 for normal samples whose sd differ by half, within the noise below), so its ``w1`` is
+|ln(sd_a / sd_b)| and its ``d`` that log ratio's z statistic put on d's scale.
+
 With a few dozen legs per run, d of two samples of *one* distribution is not 0 but typically
 0.3-0.5: sampling noise. So each d is also given relative to that noise floor: ``d_null`` is the
 mean d over `n_null` random relabellings of the pooled legs into two groups of the same sizes
@@ -64,6 +69,7 @@ FLOORS: dict[str, float] = {
     "false_tokens": 0.05,
     "period_s": 1e-4,
     "leg_duration_s": 0.002,
+    "leg_spread": 0.002,
     "stop_spread_ticks": 1.0,
     "pause": 0.05,
     "cue_latency_s": 0.002,
@@ -71,7 +77,12 @@ FLOORS: dict[str, float] = {
 }
 # The terms of the score that describe the plant and those that describe the operator (the
 # person): `--weight` presets (a term in neither set counts for both).
-OPERATOR_TERMS = ("leg_duration_s", "stop_spread_ticks", "pause", "cue_latency_s", "wrong_wall_cue")
+OPERATOR_TERMS = (
+    "leg_duration_s", "leg_spread", "stop_spread_ticks", "pause", "cue_latency_s",
+    "wrong_wall_cue",
+)  # fmt: skip
+# Terms compared by their spread alone (spread_distance), not as distributions.
+SPREAD_TERMS = frozenset({"leg_spread"})
 
 
 def _cdf_gaps(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,8 +106,41 @@ def ks_statistic(u: np.ndarray, v: np.ndarray) -> float:
     return float(gaps.max()) if gaps.size else 0.0
 
 
+def spread_distance(u: np.ndarray, v: np.ndarray, floor: float) -> tuple[float, float]:
+    """(|ln(sd_u / sd_v)|, its effect size on d's scale) of two samples (sd floored at
+    `floor`, in the samples' unit).
+
+    The log ratio's standard error is the pooled-kurtosis one of Bonett (2006, "Robust
+    confidence interval for a ratio of standard deviations", Appl. Psychol. Meas. 30:432),
+    Var(ln s^2) ~ (kurt - (n - 3) / n) / (n - 1) per sample, the kurtosis pooled over both
+    samples, each centred at its own mean. It is the normal-theory 1 / (2 (n - 1)) for ln s
+    when the kurtosis is 3; leg durations are skewed (a pause lengthens a few legs), and under
+    heavier tails the normal-theory z would overstate every difference and make the term's
+    scale depend on how often the person pauses. The z statistic grows as sqrt(n), unlike d;
+    multiplied by sqrt(1/n_u + 1/n_v) it becomes the location shift, in pooled sd, that a
+    two-sample comparison of these sizes would detect as surely (for normal samples about
+    sqrt(2) |ln(sd ratio)|), so one weight means the same for this term as for the others."""
+    nu, nv = u.size, v.size
+    du, dv = u - float(np.mean(u)), v - float(np.mean(v))
+    ssu, ssv = float(np.sum(du * du)), float(np.sum(dv * dv))
+    sd_u = max(math.sqrt(ssu / (nu - 1)), floor)
+    sd_v = max(math.sqrt(ssv / (nv - 1)), floor)
+    ratio = abs(math.log(sd_u / sd_v))
+    if ratio == 0.0:
+        return 0.0, 0.0
+    # ratio > 0: the floored sds differ, so at least one sample varies and ssu + ssv > 0.
+    kurt = (nu + nv) * float(np.sum(du**4) + np.sum(dv**4)) / (ssu + ssv) ** 2
+    # kurt >= 1 > (n - 3) / n (Cauchy-Schwarz), so each variance is positive.
+    var = (kurt - (nu - 3) / nu) / (nu - 1) + (kurt - (nv - 3) / nv) / (nv - 1)
+    z = ratio / (0.5 * math.sqrt(var))
+    return ratio, z * math.sqrt(1.0 / nu + 1.0 / nv)
+
+
 def standardized(metric: str, u: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-    """(w1, d): the Wasserstein distance and its standardized form w1 / pooled sd."""
+    """(w1, d): the Wasserstein distance and its standardized form w1 / pooled sd; for a
+    spread term, :func:`spread_distance` instead."""
+    if metric in SPREAD_TERMS:
+        return spread_distance(u, v, FLOORS[metric])
     w1 = wasserstein1(u, v)
     sd = float(np.sqrt((np.var(u) + np.var(v)) / 2.0))
     return w1, w1 / max(sd, FLOORS[metric])

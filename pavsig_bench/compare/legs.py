@@ -27,6 +27,8 @@ Per leg (direction +1 = rightward sweep ending at a right-hand extreme):
 The operator's terms (what a person's record can be matched on, with or without the plant's):
 
 - ``leg_duration_s``: time from the previous leg's extreme to this one's (NaN for the first);
+- ``leg_spread``: the same leg durations, which compare judges by their spread alone
+  (:func:`pavsig_bench.compare.distance.spread_distance`);
 - ``stop_spread_ticks``: |extreme - the median extreme on that side|: the spread of the stops,
   apart from where they lie;
 - ``pause``: 1 if the approach holds a pause or a slowing (:func:`pause_flags`);
@@ -60,6 +62,7 @@ METRICS: dict[str, tuple[str, str]] = {
     "false_tokens": ("per leg", "prediction tokens far short of the wall"),
     "period_s": ("s", "median control period"),
     "leg_duration_s": ("s", "extreme to extreme"),
+    "leg_spread": ("s", "extreme to extreme, compared by its sd"),
     "stop_spread_ticks": ("tick", "|extreme - median extreme that side|"),
     "pause": ("per leg", "a pause or slowing on the approach"),
     "cue_latency_s": ("s", "causing token to reversal start"),
@@ -381,6 +384,7 @@ def _operator_values(
     m = len(ext)
     if m > 1:
         vals["leg_duration_s"][1:] = np.diff(t[ext])
+    vals["leg_spread"][:] = vals["leg_duration_s"]
     for d in (1, -1):
         side = np.flatnonzero(dirs == d)
         if side.size:

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from pavsig_bench.compare.distance import Comparison
+from pavsig_bench.compare.distance import SPREAD_TERMS, Comparison
 
 
 def _num(x: float, unit: str) -> str:
@@ -46,7 +46,7 @@ def table(cmp: Comparison, label_a: str = "A", label_b: str = "B") -> str:
                 str(m.n_b),
                 _num(m.mean_a, m.unit),
                 _num(m.mean_b, m.unit),
-                _num(m.w1, m.unit),
+                _num(m.w1, "" if m.metric in SPREAD_TERMS else m.unit),  # a log ratio
                 f"{m.ks:.2f}",
                 f"{m.d:.2f}",
                 f"{m.d_null:.2f}",
