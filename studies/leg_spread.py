@@ -11,7 +11,9 @@ truth at seed 7):
 - ``term``: the excess of compare's ``leg_duration_s`` term (mean of both directions), what
   the fit sees of the leg durations today;
 - ``z_sd``: |ln(sd / target sd)| over its normal-theory standard error,
-  sqrt(1 / (2 (n - 1)) + 1 / (2 (n_target - 1))): a scalar term on the spread.
+  sqrt(1 / (2 (n - 1)) + 1 / (2 (n_target - 1))): a scalar statistic of the spread;
+- ``spread_term``: the excess of compare's ``leg_spread`` term (mean of both directions),
+  the term compare adopted from that statistic (per direction, Bonett's standard error).
 
 And its profile: ``z_sd`` at the fit's seeds over `CV_GRID`, the other keys at the optimum or
 at the truth (does the spread pin ``timing_cv`` whatever ``reversal_s`` is?).
@@ -35,7 +37,8 @@ from pavsig_sim.core.config import Config, leaves, load_config, with_values
 from studies.person_fit import TARGET_SEED, TRUTH
 
 #: The optimum of `python studies/person_fit.py --out results/person-fit --motions 50 --seeds 5
-#: --budget 120 --jobs 2` (docs/compare.md, "Fitting a person").
+#: --budget 120 --jobs 2` before compare had its `leg_spread` term (docs/compare.md, "Fitting a
+#: person"): the fit whose `timing_cv` this study explains.
 FITTED: dict[str, float] = {
     "human.reaction_time_s": 0.275,
     "human.reversal_s": 0.217,
@@ -57,11 +60,13 @@ def leg_stats(rec: Any, target: Any) -> dict[str, float]:
     sd_a, sd_b = float(np.std(a, ddof=1)), float(np.std(b, ddof=1))
     se = math.sqrt(1 / (2 * (a.size - 1)) + 1 / (2 * (b.size - 1)))
     term = [d.excess for d in cmp.distances if d.metric == "leg_duration_s"]
+    spread = [d.excess for d in cmp.distances if d.metric == "leg_spread"]
     return {
         "leg_sd_s": sd_b,
         "leg_cv": sd_b / float(np.mean(b)),
         "term": math.fsum(term) / len(term),
         "z_sd": abs(math.log(sd_b / sd_a)) / se,
+        "spread_term": math.fsum(spread) / len(spread),
     }
 
 
@@ -120,11 +125,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     t = result["target"]
     print(f"target (truth, seed {TARGET_SEED}): leg sd {t['leg_sd_s']:.3f} s, cv {t['leg_cv']:.3f}")
-    print("config           seeds        leg sd (s)      leg cv          term           z_sd")
+    print(
+        "config           seeds        leg sd (s)      leg cv          term           z_sd"
+        "            spread_term"
+    )
     for name, by in result["configs"].items():
         for g, rows in by.items():
             cells = []
-            for k in ("leg_sd_s", "leg_cv", "term", "z_sd"):
+            for k in ("leg_sd_s", "leg_cv", "term", "z_sd", "spread_term"):
                 x = np.array([r[k] for r in rows])
                 cells.append(f"{np.mean(x):+.3f} [{np.min(x):+.2f},{np.max(x):+.2f}]")
             print(f"{name:16s} {g:12s} " + "  ".join(cells))

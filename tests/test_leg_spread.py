@@ -4,6 +4,7 @@ against itself and grows with the person's timing noise, and the script runs sca
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -22,6 +23,7 @@ def test_the_spread_statistic_is_zero_on_itself_and_sees_timing_noise() -> None:
     a = simulate_in_memory(base)
     self_stats = leg_spread.leg_stats(a, a)
     assert self_stats["z_sd"] == 0.0 and self_stats["term"] <= 0.0
+    assert self_stats["spread_term"] <= 0.0
     noisy = simulate_in_memory(with_values(base, {"human.timing_cv": 0.4}))
     quiet = simulate_in_memory(with_values(base, {"human.timing_cv": 0.1}))
     n, q = leg_spread.leg_stats(noisy, a), leg_spread.leg_stats(quiet, a)
@@ -39,4 +41,6 @@ def test_the_study_runs_scaled_down() -> None:
     assert set(res["configs"]) == {"truth", "fitted", "timing_cv only", "reversal_s only"}
     for by in res["configs"].values():
         assert [len(by[g]) for g in ("fit seeds", "other seeds")] == [2, 2]
-        assert all(r["leg_sd_s"] > 0 and r["z_sd"] >= 0 for rows in by.values() for r in rows)
+        rows = [r for rows in by.values() for r in rows]
+        assert all(r["leg_sd_s"] > 0 and r["z_sd"] >= 0 for r in rows)
+        assert all(math.isfinite(r["spread_term"]) for r in rows)
