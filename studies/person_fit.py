@@ -16,7 +16,8 @@ which the model actually paused (its ``operator_state``), which shows why that k
 to identify from the term.
 
 Run: ``python studies/person_fit.py --out results/person-fit [--motions 50] [--seeds 5]
-[--budget 120] [--jobs 2] [--json]``. The tables are docs/compare.md's ("Fitting a person").
+[--budget 120] [--fit-seeds 2] [--jobs 2] [--json]``. The tables are docs/compare.md's
+("Fitting a person").
 """
 
 from __future__ import annotations
@@ -97,11 +98,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--motions", type=int, default=50)
     ap.add_argument("--seeds", type=int, default=5, help="judged runs per configuration")
     ap.add_argument("--budget", type=int, default=120, help="calibrate --budget")
+    ap.add_argument("--fit-seeds", type=int, default=2, help="calibrate --seeds (from 1000)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    if args.motions < 2 or args.seeds < 2 or args.budget < 1 or args.jobs < 1:
-        print("person_fit: --motions >= 2, --seeds >= 2, --budget, --jobs >= 1", file=sys.stderr)
+    if args.motions < 2 or args.seeds < 2 or min(args.budget, args.fit_seeds, args.jobs) < 1:
+        print(
+            "person_fit: --motions >= 2, --seeds >= 2, --budget, --fit-seeds, --jobs >= 1",
+            file=sys.stderr,
+        )
         return 2
     from pavsig_sim.loop.run import simulate
 
@@ -128,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
             str(args.budget),
             "--batch",
             "12",
+            "--seeds",
+            str(args.fit_seeds),
             "--jobs",
             str(args.jobs),
             "--out",
