@@ -31,7 +31,9 @@ The operator's terms (what a person's record can be matched on, with or without 
   (:func:`pavsig_bench.compare.distance.spread_distance`);
 - ``stop_spread_ticks``: |extreme - the median extreme on that side|: the spread of the stops,
   apart from where they lie;
-- ``pause``: 1 if the approach holds a pause or a slowing (:func:`pause_flags`);
+- ``pause``: 1 if the approach holds a pause or a slowing (:func:`pause_flags`), a slowing
+  counted down to `stop_tol_ticks` short of the extreme (the reproduction's
+  ``pause_or_slow_fraction`` stops one bin short);
 - ``cue_latency_s``: from the token that caused the reversal ending this leg to the start of
   that reversal (operators that log their cue tokens: the human model);
 - ``wrong_wall_cue``: 1 if that token fired in the half of the workspace the arm was leaving,
@@ -213,30 +215,38 @@ def longest_run_s(t: np.ndarray, flag: np.ndarray) -> float:
 
 
 def pause_flags(
-    record: Record, start: np.ndarray, stop: np.ndarray, bin_ticks: float
+    record: Record,
+    start: np.ndarray,
+    stop: np.ndarray,
+    bin_ticks: float,
+    *,
+    slow_margin_ticks: float | None = None,
 ) -> tuple[list[bool], list[bool | None]]:
     """Per leg (start to the extreme at `stop`): whether the approach holds a pause, at least
     PAUSE_MIN_S nearly still (|speed| <= the still band) more than `bin_ticks` short of the
     extreme (a stop at the wall or at the reversal itself is not a pause before the extreme);
     and, for the legs that move at all, a slowing or pause: as long below SLOW_FRACTION of
-    the leg's median moving speed, also one bin past where the leg began (not the
-    acceleration out of the last reversal; None for a leg that never moves)."""
+    the leg's median moving speed, more than `slow_margin_ticks` short of the extreme (default
+    `bin_ticks`) and one bin past where the leg began (not the acceleration out of the last
+    reversal; None for a leg that never moves)."""
     c = record.columns
     t = c["t_s"]
     still = still_units(record)
+    margin = bin_ticks if slow_margin_ticks is None else slow_margin_ticks
     pauses: list[bool] = []
     slowings: list[bool | None] = []
     for k in range(len(stop)):
         a, e = int(start[k]), int(stop[k])
         pos = c["shoulder_ticks"][a:e]
-        far = np.abs(pos - c["shoulder_ticks"][e]) > bin_ticks
+        to_stop = np.abs(pos - c["shoulder_ticks"][e])
+        far = to_stop > bin_ticks
         speed = np.abs(c["shoulder_speed_units"][a:e])
         pauses.append(longest_run_s(t[a:e], (speed <= still) & far) >= PAUSE_MIN_S)
         moving = speed[speed > still]
         if moving.size and e > a:
             cruise = float(np.median(moving))
             past = np.abs(pos - pos[0]) > bin_ticks
-            low = (speed <= SLOW_FRACTION * cruise) & far & past
+            low = (speed <= SLOW_FRACTION * cruise) & (to_stop > margin) & past
             slowings.append(longest_run_s(t[a:e], low) >= PAUSE_MIN_S)
         else:
             slowings.append(None)
@@ -351,7 +361,7 @@ def leg_table(
         if b - a > 1:
             vals["period_s"][k] = float(np.median(period[a : b - 1]))
 
-    _operator_values(record, vals, ext_idx, dirs, start, hysteresis_ticks)
+    _operator_values(record, vals, ext_idx, dirs, start, hysteresis_ticks, stop_tol_ticks)
     avail = frozenset(name for name in names if all(col in have for col in NEEDS.get(name, ())))
     for name in names:
         if name not in avail:
@@ -378,8 +388,11 @@ def _operator_values(
     dirs: np.ndarray,
     start: np.ndarray,
     bin_ticks: float,
+    stop_tol_ticks: float,
 ) -> None:
-    """Fill the operator's per-leg terms (module doc) into `vals`."""
+    """Fill the operator's per-leg terms (module doc) into `vals`. A slowing counts down to
+    `stop_tol_ticks` short of the extreme (where the leg is at its stop), not one bin as in
+    the reproduction's measure: most of a person's pauses begin within a bin of the extreme."""
     t, pos = record.columns["t_s"], record.columns["shoulder_ticks"].astype(float)
     m = len(ext)
     if m > 1:
@@ -389,7 +402,7 @@ def _operator_values(
         side = np.flatnonzero(dirs == d)
         if side.size:
             vals["stop_spread_ticks"][side] = np.abs(pos[ext[side]] - np.median(pos[ext[side]]))
-    pauses, slowings = pause_flags(record, start, ext, bin_ticks)
+    pauses, slowings = pause_flags(record, start, ext, bin_ticks, slow_margin_ticks=stop_tol_ticks)
     vals["pause"][:] = [float(p or bool(w)) for p, w in zip(pauses, slowings, strict=True)]
     starts, tokens = cue_reversals(record)
     if starts.size and m:

@@ -4,12 +4,21 @@ weight per term so a fit can target the person, the plant, or both."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pavsig_bench.compare.distance import OPERATOR_TERMS, compare_records, parse_weights
-from pavsig_bench.compare.legs import cue_latencies_s, cue_reversals, leg_table
+from pavsig_bench.compare.legs import (
+    DEFAULT_HYSTERESIS_TICKS,
+    DEFAULT_STOP_TOL_TICKS,
+    cue_latencies_s,
+    cue_reversals,
+    leg_spans,
+    leg_table,
+    pause_flags,
+)
 from pavsig_bench.reproduce.measures import measure
 from pavsig_sim.core.config import Config, to_dict, with_values
 from pavsig_sim.core.errors import ConfigError
@@ -37,8 +46,10 @@ def people() -> dict[str, Record]:
 
 def test_per_leg_terms_are_the_reproductions_measures(people) -> None:
     """Pauses and cue latencies per leg are what the reproduction measures for the record:
-    a leg counts for `pause` if it holds a pause or a slowing, so its share is at least each of
-    the reproduction's pause and pause-or-slowing fractions; each leg's cue latency is that of
+    a leg counts for `pause` if it holds a pause or a slowing (counted closer to the extreme
+    than the reproduction's), so its share is at least each of the reproduction's pause and
+    pause-or-slowing fractions, and is `pause_flags` with a 3-tick slowing margin; each leg's
+    cue latency is that of
     the last reversal started before its extreme (the one that stopped it), among the
     reproduction's latencies, whose median it keeps within 30 ms."""
     rec = people["a"]
@@ -46,7 +57,11 @@ def test_per_leg_terms_are_the_reproductions_measures(people) -> None:
     got = measure(rec, 0)
     share = float(np.mean(table.values["pause"]))
     assert share >= max(got["pause_fraction"], got["pause_or_slow_fraction"]) - 1e-12
-    assert share <= got["pause_fraction"] + got["pause_or_slow_fraction"] + 1e-12
+    ext = leg_spans(rec.columns["shoulder_ticks"], DEFAULT_HYSTERESIS_TICKS)[0]
+    pauses, slowings = pause_flags(rec, table.start, ext, DEFAULT_HYSTERESIS_TICKS,
+                                   slow_margin_ticks=DEFAULT_STOP_TOL_TICKS)  # fmt: skip
+    want = [float(p or bool(w)) for p, w in zip(pauses, slowings, strict=True)]
+    assert table.values["pause"].tolist() == want
     lat = table.values["cue_latency_s"]
     starts, tokens = cue_reversals(rec)
     every = set(cue_latencies_s(rec, starts, tokens).tolist())
@@ -68,6 +83,51 @@ def test_the_operator_terms_see_a_slower_person_the_plant_terms_weigh_nothing(pe
     latency = [d.excess for d in slow.distances if d.metric == "cue_latency_s"]
     assert min(latency) > 1.0, latency
     assert slow.score > same.score + 0.3, (same.score, slow.score)
+
+
+def _approach(slow_at_ticks: float | None) -> tuple[Record, np.ndarray, np.ndarray]:
+    """One leg from 1000 to 2000 ticks at 50 speed units (4 ms ticks), slowed to 20 units for
+    0.2 s once `slow_at_ticks` short of the extreme (None: no slowing), then back to 1000."""
+    ticks_per_unit_s = 0.114 * 4096 / 60  # ticks/s per speed unit (0.114 rpm)
+    pos, t, speeds, positions = 1000.0, 0.0, [], []
+    slowed = 0.0
+    while pos < 2000.0:
+        slow = slow_at_ticks is not None and 2000 - pos <= slow_at_ticks and slowed < 0.2
+        v = 20.0 if slow else 50.0
+        slowed += 0.004 if slow else 0.0
+        speeds.append(v)
+        positions.append(pos)
+        pos = min(2000.0, pos + v * ticks_per_unit_s * 0.004)
+        t += 0.004
+    stop = len(positions)
+    positions.append(2000.0)
+    speeds.append(0.0)
+    while positions[-1] > 1000.0:
+        positions.append(max(1000.0, positions[-1] - 50 * ticks_per_unit_s * 0.004))
+        speeds.append(-50.0)
+    n = len(positions)
+    cols = {
+        "t_s": np.arange(n) * 0.004,
+        "shoulder_ticks": np.round(positions).astype(np.int64),
+        "shoulder_speed_units": np.asarray(speeds).round().astype(np.int64),
+    }
+    rec = Record(Path("synthetic"), {"config": to_dict(Config())}, cols, None, None)
+    return rec, np.array([0]), np.array([stop])
+
+
+@pytest.mark.parametrize("slow_at", [30.0, 200.0])
+def test_a_slowing_near_the_extreme_counts_for_compare_not_for_the_reproduction(slow_at) -> None:
+    """A slowing that begins 30 ticks short of the extreme (inside one 64-tick bin) is a
+    slowing for compare's 3-tick margin and not for the reproduction's one-bin margin, which
+    stays its registered default; one 200 ticks short counts for both; none counts for none."""
+    rec, start, stop = _approach(slow_at)
+    _, registered = pause_flags(rec, start, stop, DEFAULT_HYSTERESIS_TICKS)
+    _, finer = pause_flags(rec, start, stop, DEFAULT_HYSTERESIS_TICKS,
+                           slow_margin_ticks=DEFAULT_STOP_TOL_TICKS)  # fmt: skip
+    assert finer == [True] and registered == [slow_at > DEFAULT_HYSTERESIS_TICKS]
+    plain, start, stop = _approach(None)
+    for margin in (None, DEFAULT_STOP_TOL_TICKS):
+        assert pause_flags(plain, start, stop, 64, slow_margin_ticks=margin) == ([False], [False])
 
 
 @pytest.mark.parametrize(
