@@ -12,8 +12,8 @@ excess before the floor at 0, which still ranks runs the floored score ties):
 
 It also reports the pause term's sensitivity: the target statistic (the fraction of legs the
 kinematic detector flags) against ``human.pause_probability``, beside the fraction of legs in
-which the model actually paused (its ``operator_state``), which shows why that key is hard
-to identify from the term.
+which the model actually paused (its ``operator_state``): how much of the pausing the term
+sees, and so how well it can identify that key.
 
 Run: ``python studies/person_fit.py --out results/person-fit [--motions 50] [--seeds 5]
 [--budget 120] [--fit-seeds 2] [--jobs 2] [--json]``. The tables are docs/compare.md's

@@ -222,13 +222,16 @@ PERSON_TRUTH = {"human.reaction_time_s": 0.27, "human.speed_mean_units": 55.0}
 
 @pytest.mark.slow
 def test_a_hidden_person_is_recovered_within_20_percent(tmp_path) -> None:
-    """A synthetic person (reaction time 1.5x, speed 1.4x the defaults; seed 7) driving 24
-    motions: 30 TPE points at seeds 1000 and 1001 recover each hidden parameter within 20 %
-    of the truth or inside its reported spread, from the defaults."""
+    """A synthetic person (the reactive model, which holds a speed drawn per leg; reaction
+    time 1.5x, speed 1.4x the defaults; seed 7) driving 24 motions: 30 TPE points at seeds 1000
+    and 1001 recover each hidden parameter within 20 % of the truth or inside its reported
+    spread, from the defaults. (The internal model with its default full stick never reads
+    `human.speed_mean_units`, so it could not be recovered from that person.)"""
     cfg = with_values(
         Config(),
-        {"trial.motions": 24, "seed": 7, "operator.kind": "human", **PERSON_TRUTH},
-    )
+        {"trial.motions": 24, "seed": 7, "operator.kind": "human", "human.model": "reactive",
+         **PERSON_TRUTH},
+    )  # fmt: skip
     simulate(cfg, tmp_path / "person")
     args = [a for k in PERSON_TRUTH for a in ("--fit", k)]
     out = pavsig(
