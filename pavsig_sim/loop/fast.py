@@ -227,6 +227,7 @@ def automotion_spec(operator: Any) -> dict[str, Any] | None:
 
     if type(operator) is not automotion.Automotion:
         return None
+    timer = operator.timer  # None: the sequencer acts in the control loop (period 0)
     return {
         "speed": operator._speed,
         "min_ticks": operator._min_ticks,
@@ -239,6 +240,10 @@ def automotion_spec(operator: Any) -> dict[str, Any] | None:
         "phase_start_s": operator._phase_start_s,
         "reaction_delay_s": operator._delay_s,
         "act_at_s": operator._act_at_s,
+        "timer_period_s": timer.period_s if timer is not None else 0.0,
+        "timer_granularity_s": timer.granularity_s if timer is not None else 0.0,
+        "timer_phase_s": timer.phase_s if timer is not None else 0.0,
+        "timer_tick_phase_s": timer.tick_phase_s if timer is not None else 0.0,
         "motions_done": operator.motions_done,
         "tolerance_ticks": automotion.BACKOFF_TOLERANCE_TICKS,
         "timeout_s": automotion.BACKOFF_TIMEOUT_S,

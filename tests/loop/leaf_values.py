@@ -92,6 +92,8 @@ CONTEXT: dict[str, dict[str, Any]] = {
     "human.slow_fraction": {"operator.kind": "human", "human.anticipation": "slow"},
     # the internal person anticipates in some legs: in every leg, so a short trial shows it
     "human.anticipation_fraction": {"operator.kind": "human", "human.pause_probability": 0.9},
+    # the OS timer's tick acts only on the sequencer's own timer
+    "timing.timer_granularity_s": {"automotion.poll_period_s": 0.015},
     "learner.gtd_alpha": {"learner.kind": "gtd"},
     "learner.gtd_beta": {"learner.kind": "gtd"},
     "signalling.direction_rule": {"learner.kind": "gtd"},

@@ -118,8 +118,18 @@ def test_the_signaller_step_twin_matches_it_kernel_by_kernel(case: str) -> None:
     assert learner_state(compiled.learner) == learner_state(python.learner), "learner state"
 
 
-def test_the_automotion_twin_matches_the_sequencer() -> None:
-    cfg = with_values(Config(), {"automotion.reaction_delay_s": 0.01})
+#: The sequencer in the loop, on its own timer on the OS's ticks, and on an exact timer.
+TIMERS = [
+    {},
+    {"automotion.poll_period_s": 0.015},
+    {"automotion.poll_period_s": 0.05, "timing.timer_granularity_s": 0.0},
+    {"automotion.poll_period_s": 0.0071, "timing.timer_granularity_s": 0.001},
+]
+
+
+@pytest.mark.parametrize("timer", TIMERS, ids=["in-loop", "timer", "exact-timer", "fine-ticks"])
+def test_the_automotion_twin_matches_the_sequencer(timer: dict) -> None:
+    cfg = with_values(Config(), {"automotion.reaction_delay_s": 0.01, **timer})
     python = automotion_operator(cfg, np.random.default_rng(0))
     spec = fast.automotion_spec(automotion_operator(cfg, np.random.default_rng(0)))
     assert spec is not None
@@ -142,6 +152,25 @@ def test_the_automotion_twin_matches_the_sequencer() -> None:
             python.perceive(t, Token(t, "prediction"))
             twin.perceive(t)
     assert python.motions_done >= 3
+
+
+@pytest.mark.parametrize("timer", TIMERS[1:], ids=["timer", "exact-timer", "fine-ticks"])
+def test_the_sequencer_timer_twin_fires_when_sequencertimer_does(timer: dict) -> None:
+    """SequencerTimer.next_fire_s against its C twin, bit for bit, at random instants, on the
+    firings themselves and one ulp either side of them (where the ceil and the loop turn)."""
+    cfg = with_values(Config(), timer)
+    python = automotion_operator(cfg, np.random.default_rng(5))
+    spec = fast.automotion_spec(automotion_operator(cfg, np.random.default_rng(5)))
+    assert python.timer is not None and spec is not None
+    twin = fast._fasttick.AutomotionTwin(spec)
+    rng = np.random.default_rng(11)
+    instants = [float(t) for t in rng.uniform(0.0, 600.0, 2000)] + [0.0]
+    for k in (0, 1, 2, 17, 1000, 39999):
+        fire = python.timer.fire_s(k)
+        instants += [fire, math.nextafter(fire, 0.0), math.nextafter(fire, math.inf)]
+    for t in instants:
+        want, got = python.timer.next_fire_s(t), twin.next_fire_s(t)
+        assert got.hex() == want.hex(), f"t={t!r}: SequencerTimer.next_fire_s {want!r} vs {got!r}"
 
 
 @pytest.mark.parametrize("mode", ["horizon", "goal_at_limit"])

@@ -55,7 +55,7 @@ class AutomotionConfig:
         min=0.0,
         max=1.0,
         unit="s",
-        compiled="python",
+        compiled="read",
     )
 
 

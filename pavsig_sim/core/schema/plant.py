@@ -457,5 +457,5 @@ class TimingConfig:
         min=0.0,
         max=0.1,
         unit="s",
-        compiled="python",
+        compiled="read",
     )

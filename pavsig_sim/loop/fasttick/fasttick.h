@@ -150,6 +150,8 @@ typedef struct {
     int phase, pending, has_goal;
     double phase_start_s, timeout_s;
     double delay_s, act_at_s;  /* automotion.reaction_delay_s; when a pending back-off starts */
+    /* The sequencer's own timer (operators/automotion.py SequencerTimer); period 0: none. */
+    double timer_period_s, timer_granularity_s, timer_phase_s, timer_tick_phase_s;
 } Automotion;
 
 typedef struct {
@@ -162,6 +164,7 @@ int automotion_init(Automotion *a, PyObject *auto_spec, PyObject *states);
 void automotion_act(Automotion *a, double t_s, long long shoulder, double *velocity,
                     int *has_goal, long long *goal, long long *speed, int *state);
 void automotion_perceive(Automotion *a, double now_s);
+double automotion_next_fire_s(const Automotion *a, double t_s);
 void goal_for_velocity(const GoalRule *g, long long present_ticks, double v_units,
                        long long *goal_out, long long *speed_out);
 

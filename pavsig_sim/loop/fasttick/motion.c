@@ -36,12 +36,32 @@ void automotion_act(Automotion *a, double t_s, long long shoulder, double *veloc
     else { *velocity = 0.0; *has_goal = 1; *goal = a->goal; }
 }
 
+/* SequencerTimer.fire_s: when firing k happens (s). Python's int k times a float is the
+ * float product, and math.ceil's int times g the same as ceil's double times g. */
+static double timer_fire_s(const Automotion *a, long long k)
+{
+    double due = a->timer_phase_s + (double)k * a->timer_period_s;
+    double g = a->timer_granularity_s;
+    if (g <= 0.0) return due;
+    return a->timer_tick_phase_s + ceil((due - a->timer_tick_phase_s) / g - 1e-9) * g;
+}
+
+/* SequencerTimer.next_fire_s: the first firing at or after t_s (s). */
+double automotion_next_fire_s(const Automotion *a, double t_s)
+{
+    double first = floor((t_s - a->timer_granularity_s - a->timer_phase_s) / a->timer_period_s);
+    long long k = first > 0.0 ? (long long)first : 0;
+    while (timer_fire_s(a, k) < t_s) k++;
+    return timer_fire_s(a, k);
+}
+
 /* Automotion.perceive (a token delivered at `now_s`). */
 void automotion_perceive(Automotion *a, double now_s)
 {
     if ((a->phase == 0 || a->phase == 2) && !a->pending) {
         a->pending = 1;
-        a->act_at_s = now_s + a->delay_s;
+        double seen_s = a->timer_period_s > 0.0 ? automotion_next_fire_s(a, now_s) : now_s;
+        a->act_at_s = seen_s + a->delay_s;
     }
 }
 
@@ -63,7 +83,11 @@ int automotion_init(Automotion *a, PyObject *auto_spec, PyObject *states)
         spec_long(auto_spec, "tolerance_ticks", &a->tolerance) < 0 ||
         spec_double(auto_spec, "timeout_s", &a->timeout_s) < 0 ||
         spec_double(auto_spec, "reaction_delay_s", &a->delay_s) < 0 ||
-        spec_double(auto_spec, "act_at_s", &a->act_at_s) < 0)
+        spec_double(auto_spec, "act_at_s", &a->act_at_s) < 0 ||
+        spec_double(auto_spec, "timer_period_s", &a->timer_period_s) < 0 ||
+        spec_double(auto_spec, "timer_granularity_s", &a->timer_granularity_s) < 0 ||
+        spec_double(auto_spec, "timer_phase_s", &a->timer_phase_s) < 0 ||
+        spec_double(auto_spec, "timer_tick_phase_s", &a->timer_tick_phase_s) < 0)
         return -1;
     a->phase = (int)phase;
     a->pending = pending != 0;

@@ -139,6 +139,17 @@ static PyObject *at_perceive(AutomotionTwin *A, PyObject *arg)
     Py_RETURN_NONE;
 }
 
+static PyObject *at_next_fire(AutomotionTwin *A, PyObject *arg)
+{
+    double t_s = PyFloat_AsDouble(arg);
+    if (t_s == -1.0 && PyErr_Occurred()) return NULL;
+    if (!(A->a.timer_period_s > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "AutomotionTwin: the sequencer has no timer");
+        return NULL;
+    }
+    return PyFloat_FromDouble(automotion_next_fire_s(&A->a, t_s));
+}
+
 static PyObject *at_motions(AutomotionTwin *A, void *c)
 {
     (void)c;
@@ -149,6 +160,8 @@ static PyMethodDef at_methods[] = {
     {"act", (PyCFunction)at_act, METH_VARARGS,
      "act(t_s, shoulder_ticks): (velocity_units, goal_ticks, speed_units, state)."},
     {"perceive", (PyCFunction)at_perceive, METH_O, "perceive(now_s): a token delivered now."},
+    {"next_fire_s", (PyCFunction)at_next_fire, METH_O,
+     "next_fire_s(t_s): SequencerTimer.next_fire_s, the timer's first firing at or after t_s."},
     {NULL, NULL, 0, NULL}};
 
 static PyGetSetDef at_getset[] = {
