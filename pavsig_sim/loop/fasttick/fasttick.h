@@ -95,6 +95,11 @@ typedef struct {
 int plant_read(Plant *p, double t_s, Reading *out);
 int plant_command(Plant *p, double t_s, long long goal, long long speed);
 PyObject *plant_state(Plant *p);
+void plant_set_goal(Plant *p, int joint, long long goal_ticks, long long speed_units);
+long long plant_signed_load(double err, double impulse, double per_impulse, long long max_units);
+typedef void (*Callback)(void *arb, void *space, void *data);  /* Chipmunk's */
+PyObject *plant_wall_data(Plant *p, PyObject *index);
+PyObject *callback_addresses(Callback begin, Callback pre_solve, Callback separate);
 extern void pavsig_begin(void *arb, void *space, void *data);
 extern void pavsig_separate(void *arb, void *space, void *data);
 extern void pavsig_pre_solve(void *arb, void *space, void *data);
@@ -227,6 +232,8 @@ Event kernel_pop(KernelObject *k);  /* the caller owns the callback's reference 
 
 extern PyTypeObject TrialType;
 extern PyTypeObject SignallerTwinType, AutomotionTwinType;  /* twins.c */
+extern PyTypeObject PlantTwinType;  /* plant_twin.c */
+PyObject *twin_signed_load(PyObject *self, PyObject *args);
 PyObject *twin_velocity_goal(PyObject *self, PyObject *args);
 PyObject *twin_ramp_velocity(PyObject *self, PyObject *args);
 

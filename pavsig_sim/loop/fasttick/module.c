@@ -28,15 +28,7 @@ static PyObject *mod_fields(PyObject *self, PyObject *Py_UNUSED(ignored))
 static PyObject *mod_callbacks(PyObject *self, PyObject *Py_UNUSED(ignored))
 {
     (void)self;
-    void (*begin)(void *, void *, void *) = pavsig_begin;
-    void (*pre)(void *, void *, void *) = pavsig_pre_solve;
-    void (*sep)(void *, void *, void *) = pavsig_separate;
-    void *b, *p, *s;
-    memcpy(&b, &begin, sizeof(void *));
-    memcpy(&p, &pre, sizeof(void *));
-    memcpy(&s, &sep, sizeof(void *));
-    return Py_BuildValue("{s:N,s:N,s:N}", "begin", PyLong_FromVoidPtr(b), "pre_solve",
-                         PyLong_FromVoidPtr(p), "separate", PyLong_FromVoidPtr(s));
+    return callback_addresses(pavsig_begin, pavsig_pre_solve, pavsig_separate);
 }
 
 static PyObject *mod_layout(PyObject *self, PyObject *Py_UNUSED(ignored))
@@ -58,6 +50,8 @@ static PyMethodDef module_methods[] = {
     {"ramp_velocity", twin_ramp_velocity, METH_VARARGS,
      "ramp_velocity((t0, t1, v0, v1), t_s): (velocity, max(1, round(abs(velocity)))), "
      "operators.human.ramp_velocity as the compiled tick computes it."},
+    {"signed_load", twin_signed_load, METH_VARARGS,
+     "signed_load(err_rad, impulse, load_per_impulse, max_units): the compiled read's load."},
     {"fields", mod_fields, METH_NOARGS, "(name, kind) of every field a compiled row holds."},
     {"callbacks", mod_callbacks, METH_NOARGS,
      "Addresses of the compiled Chipmunk collision callbacks (begin, pre_solve, separate)."},
@@ -74,7 +68,7 @@ PyMODINIT_FUNC PyInit__fasttick(void)
 {
     if (PyType_Ready(&KernelType) < 0 || PyType_Ready(&TrialType) < 0 ||
         PyType_Ready(&RowsType) < 0 || PyType_Ready(&SignallerTwinType) < 0 ||
-        PyType_Ready(&AutomotionTwinType) < 0)
+        PyType_Ready(&AutomotionTwinType) < 0 || PyType_Ready(&PlantTwinType) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&moduledef);
     if (m == NULL) return NULL;
@@ -83,6 +77,7 @@ PyMODINIT_FUNC PyInit__fasttick(void)
         PyModule_AddObjectRef(m, "Rows", (PyObject *)&RowsType) < 0 ||
         PyModule_AddObjectRef(m, "SignallerTwin", (PyObject *)&SignallerTwinType) < 0 ||
         PyModule_AddObjectRef(m, "AutomotionTwin", (PyObject *)&AutomotionTwinType) < 0 ||
+        PyModule_AddObjectRef(m, "PlantTwin", (PyObject *)&PlantTwinType) < 0 ||
         PyModule_AddStringConstant(m, "SOURCE_HASH", PAVSIG_SOURCE_HASH) < 0) {
         Py_DECREF(m);
         return NULL;

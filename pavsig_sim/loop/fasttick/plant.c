@@ -517,6 +517,41 @@ int plant_command(Plant *p, double t_s, long long goal, long long speed)
     return pending_push(p, e);
 }
 
+/* The address of wall i's callback data (a Chipmunk collision handler's userData). */
+PyObject *plant_wall_data(Plant *p, PyObject *arg)
+{
+    long i = PyLong_AsLong(arg);
+    if (i == -1 && PyErr_Occurred()) return NULL;
+    if (i < 0 || i > 2) {
+        PyErr_SetString(PyExc_IndexError, "wall index out of range");
+        return NULL;
+    }
+    return PyLong_FromVoidPtr(&p->walls[i]);
+}
+
+/* {"begin", "pre_solve", "separate"}: the addresses of three collision callbacks. */
+PyObject *callback_addresses(Callback begin, Callback pre_solve, Callback separate)
+{
+    void *b, *p, *s;
+    memcpy(&b, &begin, sizeof(void *));
+    memcpy(&p, &pre_solve, sizeof(void *));
+    memcpy(&s, &separate, sizeof(void *));
+    return Py_BuildValue("{s:N,s:N,s:N}", "begin", PyLong_FromVoidPtr(b), "pre_solve",
+                         PyLong_FromVoidPtr(p), "separate", PyLong_FromVoidPtr(s));
+}
+
+/* set_goal and signed_load on their own, for the kernel tests (plant_twin.c): the very
+ * functions plant_advance and plant_read call. */
+void plant_set_goal(Plant *p, int joint, long long goal_ticks, long long speed_units)
+{
+    set_goal(p, &p->joints[joint], goal_ticks, speed_units);
+}
+
+long long plant_signed_load(double err, double impulse, double per_impulse, long long max_units)
+{
+    return signed_load(err, impulse, per_impulse, max_units);
+}
+
 /* What the Python SimArm needs to carry on from where the compiled tick left it. */
 PyObject *plant_state(Plant *p)
 {

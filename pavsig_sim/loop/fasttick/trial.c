@@ -510,13 +510,7 @@ static PyObject *trial_take_rows(TrialObject *T, PyObject *Py_UNUSED(ignored))
 
 static PyObject *trial_wall_data(TrialObject *T, PyObject *arg)
 {
-    long i = PyLong_AsLong(arg);
-    if (i == -1 && PyErr_Occurred()) return NULL;
-    if (i < 0 || i > 2) {
-        PyErr_SetString(PyExc_IndexError, "wall index out of range");
-        return NULL;
-    }
-    return PyLong_FromVoidPtr(&T->plant.walls[i]);
+    return plant_wall_data(&T->plant, arg);
 }
 
 /* The end state of every twin, written back where it has a Python object (the learners)
