@@ -46,7 +46,7 @@ CONDITIONS: dict[str, dict[str, object]] = {
     "htd-on-policy": {"learner.kind": "htd", "learner.target": "on_policy"},
 }
 #: Conditions only the Python loop implements.
-PYTHON_ONLY = ("learned", "tdrc", "htd-on-policy")
+PYTHON_ONLY = ("tdrc", "htd-on-policy")
 LOOPS = ("auto", "python")
 FILES = ("ticks.csv", "summary.json")
 

@@ -11,7 +11,17 @@ from pathlib import Path
 
 #: The folder of the C sources, relative to the repository root.
 FOLDER = Path("pavsig_sim/loop/fasttick")
-SOURCES = ("module.c", "trial.c", "motion.c", "twins.c", "kernel.c", "plant.c", "learn.c", "rows.c")
+SOURCES = (
+    "module.c",
+    "trial.c",
+    "motion.c",
+    "twins.c",
+    "kernel.c",
+    "plant.c",
+    "learn.c",
+    "lookahead.c",
+    "rows.c",
+)
 HEADERS = ("fasttick.h",)
 
 

@@ -4,7 +4,8 @@ A control tick of the Python loop costs about 50 us, of which the physics (four 
 Chipmunk steps) is under 5 us. The compiled module ``pavsig_sim.loop._fasttick`` (sources in
 ``pavsig_sim/loop/fasttick/``, built by ``pip install`` where a C compiler is present) runs
 the whole tick in C: the simulated arm's readout and contact callbacks, the signaller and its
-learners, the automotion sequencer, the velocity goal, the event queue and the record rows,
+learners, the learned look-ahead (its position GVFs, latency estimator and controller; a
+timed reversal goes to the Python estimator's median), the automotion sequencer, the velocity goal, the event queue and the record rows,
 with their CSV text. What it does not compile it calls in Python: the human operator (its
 model changes often; called only on the ticks its ``hold_until_s`` does not cover, the
 command reused on the others), the event log's touch rule (on the few ticks where it can change
@@ -16,10 +17,7 @@ pavsig_sim/core/schema/leaf.py): a leaf it does not implement (``"python"``) at 
 its default, or a kind outside a leaf's ``compiled_choices``, runs the Python loop, and
 perf.json's ``path_reason`` names the leaf. So it fails closed: a new leaf is run in Python
 until the compiled loop is declared to implement it, and tests/loop/test_fast_cases.py holds
-both loops byte-identical at a non-default value of every leaf declared otherwise. The
-learned look-ahead (``learner.lookahead_mode = "learned"``) is such a leaf; the compiled tick
-writes its record columns as fixed mode does (``lookahead_bins`` = learner.lookahead,
-``pred_displacement`` and ``learned_latency_s`` nan).
+both loops byte-identical at a non-default value of every leaf declared otherwise.
 
 The Python code stays the reference. The compiled twin follows it expression by expression
 and is held to byte-identical records by tests/loop/test_fast_cases.py; it drives the very
@@ -218,7 +216,79 @@ def signaller_spec(s: Any) -> dict[str, Any]:
         "x_last": list(s._x_last),
         "ticks": s.ticks,
         "g_min": td.G_MIN,
+        "learned": None if s.learned is None else learned_spec(s.learned),
     }
+
+
+#: The names of what the compiled learned look-ahead keeps of each Python object's state (its
+#: end state is written back under them).
+_LATENCY_STATE = (
+    "latency_s", "spread_s", "stop_norm", "reversals", "_first", "_have_first", "_token_prev",
+    "_last_on_s", "_h", "_cruise", "_slowing", "_t_hi", "_p_hi", "_t_on", "_p_far",
+    "_still_since", "_from_still", "_t_prev", "_v_prev", "_p_prev", "_react_h", "_react_t",
+    "_away_t",
+)  # fmt: skip
+_GVF_STATE = ("_g", "_d", "_gamma_last", "_v_old", "_cut")
+_LOOKAHEAD_STATE = ("_anchor", "_cut", "_since")
+
+
+def learned_spec(la: Any) -> dict[str, Any]:
+    """What the compiled learned look-ahead reads from the LearnedLookahead `la`: its position
+    GVFs' arrays (driven in place) and scalars, its latency estimator's state and the Python
+    ``_add`` it hands timed reversals to; also tests/loop/test_twins.py's."""
+    from pavsig_sim.learners import td
+    from pavsig_sim.loop import lookahead
+
+    g, est = la.gvf, la.latency
+    return {
+        "gvf": {
+            "n_features": g.n_features,
+            "n_horizons": len(g.horizons_s),
+            "horizons_s": list(g.horizons_s),
+            "inv_tau": list(g._inv_tau),
+            "alpha": g.alpha,
+            "lam": g.lam,
+            "last": g._last,
+            "k": list(g._k),
+            "s": list(g._s),
+            "seen": g._seen,
+            "g_min": td.G_MIN,
+            **{name: getattr(g, name) for name in _GVF_STATE},
+        },
+        "latency": {
+            "estimator": est,
+            "add": est._add,
+            "still": est.still,
+            "_moving": est._moving,
+            "norm_per_unit_s": est.norm_per_unit_s,
+            "onset_fraction": est.onset_fraction,
+            "max_wait_s": est.max_wait_s,
+            "quiet_s": est.quiet_s,
+            "near_full": lookahead._NEAR_FULL,
+            "smooth": lookahead._SMOOTH,
+            "standstill_s": lookahead._STANDSTILL_S,
+            "spoiled": lookahead._SPOILED,
+            **{name: getattr(est, name) for name in _LATENCY_STATE},
+        },
+        "position_bins": la.position_bins,
+        "beyond_bins": la.beyond_bins,
+        "every_ticks": la.every_ticks,
+        "margin_sd": la.margin_sd,
+        "trust": la.trust,
+        "on_policy": int(la.on_policy),
+        **{name: getattr(la, name) for name in _LOOKAHEAD_STATE},
+    }
+
+
+def adopt_learned(la: Any, state: dict[str, Any]) -> None:
+    """The compiled learned look-ahead's state (`learned_spec`'s twin's), into `la`."""
+    for obj, part, names in (
+        (la, "lookahead", _LOOKAHEAD_STATE),
+        (la.gvf, "gvf", _GVF_STATE),
+        (la.latency, "latency", _LATENCY_STATE),
+    ):
+        for name in names:
+            setattr(obj, name, state[part][name])
 
 
 def automotion_spec(operator: Any) -> dict[str, Any] | None:
@@ -325,6 +395,8 @@ def _adopt(parts: TrialSetup, state: dict[str, Any]) -> None:
     already hold theirs)."""
     s, sig = parts.signaller, state["signaller"]
     s._x_last, s.ticks = sig["x_last"], sig["ticks"]
+    if s.learned is not None:
+        adopt_learned(s.learned, sig["learned"])
     s.direction_rule.heading, s.direction_rule.direction = sig["heading"], sig["direction"]
     auto = state["automotion"]
     if auto is not None:

@@ -49,6 +49,6 @@ def test_config_keys_lists_unit_and_treatment() -> None:
     keys = {k.path: k for k in describe_keys()}
     assert list(keys) == list(leaves())
     assert keys["plant.backlash_deg"].unit == "deg" and keys["human.pause_s"].unit == "s"
-    assert keys["learner.lookahead_mode"].compiled == "python"
+    assert keys["learner.lookahead_mode"].compiled == "read"
     assert {k.compiled for k in keys.values()} <= set(COMPILED)
     assert {k.unit for k in keys.values()} <= set(UNITS)

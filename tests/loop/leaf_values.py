@@ -92,6 +92,25 @@ CONTEXT: dict[str, dict[str, Any]] = {
     "human.slow_fraction": {"operator.kind": "human", "human.anticipation": "slow"},
     # the internal person anticipates in some legs: in every leg, so a short trial shows it
     "human.anticipation_fraction": {"operator.kind": "human", "human.pause_probability": 0.9},
+    # the learned look-ahead's own leaves act only in learned mode
+    **{
+        f"learner.{name}": {"learner.lookahead_mode": "learned"}
+        for name in (
+            "position_horizon_s",
+            "position_horizons",
+            "position_alpha",
+            "position_lam",
+            "position_on_policy",
+            "position_trust",
+            "position_every_ticks",
+            "latency_onset_fraction",
+            "latency_max_s",
+            "latency_quiet_s",
+            "latency_window",
+            "lookahead_beyond_bins",
+            "latency_margin_sd",
+        )
+    },  # fmt: skip
     "learner.gtd_alpha": {"learner.kind": "gtd"},
     "learner.gtd_beta": {"learner.kind": "gtd"},
     "signalling.direction_rule": {"learner.kind": "gtd"},

@@ -68,8 +68,8 @@ def _my_td(cfg: Config, n_features: int) -> TDLambda:
 
 
 def test_what_the_compiled_loop_does_not_cover_runs_in_python() -> None:
-    """A learner passed in, a registered kind, a row-by-row sink, learned look-ahead: Python
-    path, and perf says why."""
+    """A learner passed in, a registered kind, a row-by-row sink, a leaf it does not implement:
+    Python path, and perf says why."""
     c = cfg(**{"trial.motions": 1})
     s = simulate(c, learner=TDLambda(2048))
     assert s["path"] == "python" and "learner object" in s["path_reason"]
@@ -94,8 +94,8 @@ def test_what_the_compiled_loop_does_not_cover_runs_in_python() -> None:
     s = simulate(c, sink=sink)
     assert s["path"] == "python" and "append_block" in s["path_reason"]
     assert len(sink.rows) == s["ticks"]
-    learned = with_values(c, {"learner.lookahead_mode": "learned"})
-    assert "lookahead_mode" in (fast.not_covered(learned, None, None, NullSink()) or "")
+    polled = with_values(c, {"automotion.poll_period_s": 0.01})
+    assert "poll_period_s" in (fast.not_covered(polled, None, None, NullSink()) or "")
 
 
 @pytest.mark.parametrize("path", declared("python"))
@@ -258,7 +258,12 @@ def test_pavsig_run_takes_the_compiled_path(tmp_path: Path) -> None:
     assert all(np.isnan(rec.columns[c]).all() for c in ("pred_displacement", "learned_latency_s"))
 
 
-def test_learned_lookahead_runs_in_python_and_says_why() -> None:
-    """Learned mode is not compiled: it runs the Python loop, perf says why."""
-    s = simulate(cfg(**{"trial.motions": 1, "learner.lookahead_mode": "learned"}))
-    assert s["path"] == "python" and "lookahead_mode 'learned'" in s["path_reason"]
+def test_learned_lookahead_runs_compiled_and_fills_its_columns(tmp_path: Path) -> None:
+    """Learned mode runs the compiled loop, its three columns written from the learned
+    look-ahead: bins read that vary, a displacement, a latency once one is learned."""
+    s = simulate(cfg(**{"trial.motions": 6, "learner.lookahead_mode": "learned"}), tmp_path / "r")
+    assert s["path"] == "compiled", s.get("path_reason")
+    c = read_record(tmp_path / "r").columns
+    assert len(set(c["lookahead_bins"])) >= 2
+    assert not np.isnan(c["pred_displacement"]).any()
+    assert (c["learned_latency_s"][-100:] > 0.0).all()

@@ -138,7 +138,8 @@ class LearnerConfig:
         "that follow (the paper's supplementary S3; pavsig_sim.loop.lookahead)",
         choices=LOOKAHEAD_MODES,
         unit="",
-        compiled="python",
+        compiled="read",
+        compiled_choices=LOOKAHEAD_MODES,
     )
     position_horizon_s: float = _f(
         0.125,
@@ -151,7 +152,7 @@ class LearnerConfig:
         min_open=True,
         max=10.0,
         unit="s",
-        compiled="python",
+        compiled="read",
     )
     position_horizons: int = _f(
         4,
@@ -161,7 +162,7 @@ class LearnerConfig:
         min=1,
         max=8,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     position_alpha: float = _f(
         0.1,
@@ -169,7 +170,7 @@ class LearnerConfig:
         min=0.0,
         min_open=True,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     position_lam: float = _f(
         0.9,
@@ -178,7 +179,7 @@ class LearnerConfig:
         min_open=True,
         max=1.0,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     position_on_policy: bool = _f(
         False,
@@ -188,7 +189,7 @@ class LearnerConfig:
         "be reacting to a token or while the arm slows): see pavsig_sim.loop.lookahead. An "
         "ablation",
         unit="",
-        compiled="python",
+        compiled="read",
     )
     position_trust: float = _f(
         2.0,
@@ -200,7 +201,7 @@ class LearnerConfig:
         "every horizon from the start",
         min=0.0,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     position_every_ticks: int = _f(
         4,
@@ -211,7 +212,7 @@ class LearnerConfig:
         min=1,
         max=100,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     latency_onset_fraction: float = _f(
         0.5,
@@ -224,7 +225,7 @@ class LearnerConfig:
         max=1.0,
         max_open=True,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     latency_max_s: float = _f(
         1.5,
@@ -234,7 +235,7 @@ class LearnerConfig:
         min=0.0,
         min_open=True,
         unit="s",
-        compiled="python",
+        compiled="read",
     )
     latency_quiet_s: float = _f(
         1.0,
@@ -244,7 +245,7 @@ class LearnerConfig:
         "the look-ahead study (up to 0.8 s of audio onset plus reaction time)",
         min=0.0,
         unit="s",
-        compiled="python",
+        compiled="read",
     )
     latency_window: int = _f(
         15,
@@ -255,7 +256,7 @@ class LearnerConfig:
         min=1,
         max=1000,
         unit="",
-        compiled="python",
+        compiled="read",
     )
     lookahead_beyond_bins: int = _f(
         1,
@@ -267,7 +268,7 @@ class LearnerConfig:
         min=0,
         max=8,
         unit="bins",
-        compiled="python",
+        compiled="read",
     )
     latency_margin_sd: float = _f(
         2.0,
@@ -276,5 +277,5 @@ class LearnerConfig:
         "of a normal spread; 0 = the mean reaction only)",
         min=0.0,
         unit="",
-        compiled="python",
+        compiled="read",
     )

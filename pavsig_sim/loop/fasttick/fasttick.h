@@ -118,6 +118,55 @@ typedef struct {
     unsigned char *touched; long long *touched_list; Py_ssize_t n_touched;
 } GVF;
 
+/* ------------------------------------------------------------------ lookahead.c */
+
+#define MAX_HORIZONS 8
+
+typedef struct {  /* PositionGVF: its arrays are the Python object's */
+    Py_ssize_t n; int nh, last, cut;
+    Py_buffer kbuf[MAX_HORIZONS], sbuf[MAX_HORIZONS], seenbuf;
+    double *k[MAX_HORIZONS], *s[MAX_HORIZONS], *seen;
+    double hs[MAX_HORIZONS], inv_tau[MAX_HORIZONS], g[MAX_HORIZONS], d[MAX_HORIZONS];
+    double gamma_last[MAX_HORIZONS], v_old[MAX_HORIZONS];
+    double alpha, lam, g_min;
+} PosGVF;
+
+typedef struct {  /* LatencyEstimator */
+    PyObject *obj, *add;  /* the Python estimator and its _add */
+    long long still, moving, reversals;
+    double norm_per_unit_s, onset_fraction, max_wait_s, quiet_s;
+    double near_full, smooth, standstill_s, spoiled;  /* the module's constants */
+    double latency_s, spread_s, stop_norm;
+    double first, last_on_s, cruise, t_hi, p_hi, t_on, p_far, still_since;
+    double t_prev, v_prev, p_prev, react_t, away_t;
+    int have_first, token_prev, h, slowing, from_still, react_h;
+} LatEst;
+
+typedef struct {  /* LearnedLookahead */
+    PosGVF gvf;
+    LatEst est;
+    long long position_bins, beyond_bins, every_ticks, since;
+    double margin_sd, trust;
+    int on_policy, cut, has_anchor;
+    long long ax[MAX_ACTIVE]; int nax; double ap, at;  /* the anchor (x, position, time) */
+} Lookahead;
+
+int lookahead_init(Lookahead *la, PyObject *spec);
+void lookahead_free(Lookahead *la);
+PyObject *lookahead_state(const Lookahead *la);
+int lookahead_target(const Lookahead *la, const long long *x, int nx, double pos_norm,
+                     int heading, long long speed_units, long long *k_out, double *disp_out);
+int lookahead_observe(Lookahead *la, double t_s, const long long *x, int nx, double pos_norm,
+                      long long speed_units, int heading, int token, int contact);
+void posgvf_predict(const PosGVF *g, const long long *x, int n, double *out);
+double posgvf_at(const PosGVF *g, const long long *x, int n, double horizon_s, double trust);
+void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
+                   int nx, double dt_s, double rho);
+int latest_step(LatEst *e, double t_s, int token, long long speed_units, int heading,
+                double pos_norm, int contact);
+int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit);  /* learn.c */
+PyObject *index_list(const long long *x, int n);
+
 typedef struct {
     int directional;  /* 0: one TD(lambda) GVF; 1: DirectionalGTD (right, left) */
     GVF right, left;
@@ -131,10 +180,13 @@ typedef struct {
     long long lookahead; double threshold, cumulant_scale; long long contact_threshold_adc;
     long long x_last[MAX_ACTIVE]; int n_x_last;
     long long ticks;
+    Lookahead *learned;  /* the learned look-ahead, or NULL (fixed mode) */
 } Learner;
 
 typedef struct {
     double pred_signal, pred_visited, delta, cumulant, sp, sv, ep, ev;
+    double pred_displacement, learned_latency_s;  /* nan in fixed mode */
+    long long lookahead_bins;
     int token, source, contact, heading;
 } Signal;
 
@@ -226,7 +278,7 @@ int kernel_push(KernelObject *k, double t, int prio, PyObject *cb);  /* cb NULL:
 Event kernel_pop(KernelObject *k);  /* the caller owns the callback's reference */
 
 extern PyTypeObject TrialType;
-extern PyTypeObject SignallerTwinType, AutomotionTwinType;  /* twins.c */
+extern PyTypeObject SignallerTwinType, AutomotionTwinType, LookaheadTwinType; /* twins.c */
 PyObject *twin_velocity_goal(PyObject *self, PyObject *args);
 PyObject *twin_ramp_velocity(PyObject *self, PyObject *args);
 

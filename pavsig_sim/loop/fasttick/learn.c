@@ -1,7 +1,8 @@
 /* The signaller's tick and its learners: the twins of Signaller.step
  * (pavsig_sim/loop/signalling.py), Normaliser and DirectionOfMotion.step (core/rules.py),
  * TileCoder.active and shift_position (learners/tiles.py), TDLambda (learners/td.py) and
- * GTDLambda / DirectionalGTD (learners/gtd.py).
+ * GTDLambda / DirectionalGTD (learners/gtd.py); in learned mode, Signaller._step_learned
+ * around the learned look-ahead's twins (lookahead.c).
  *
  * The learners' arrays are the Python objects' own (array('d') buffers, which their numpy
  * views share), so the objects hold the learned weights when the trial ends. GTD's
@@ -57,7 +58,7 @@ static int attr_buffer(PyObject *o, const char *name, Py_buffer *view, double **
     return 0;
 }
 
-static int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit)
+int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit)
 {
     PyObject *fast = PySequence_Fast(seq, "compiled tick: indices must be a sequence");
     if (fast == NULL) return -1;
@@ -81,7 +82,7 @@ static int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit)
     return 0;
 }
 
-static PyObject *index_list(const long long *x, int n)
+PyObject *index_list(const long long *x, int n)
 {
     PyObject *list = PyList_New(n);
     if (list == NULL) return NULL;
@@ -427,13 +428,26 @@ int learner_init(Learner *l, PyObject *spec)
     }
     PyObject *x_last = spec_item(spec, "x_last");
     if (x_last == NULL) return -1;
-    return read_indices(x_last, l->x_last, &l->n_x_last, l->right.n);
+    if (read_indices(x_last, l->x_last, &l->n_x_last, l->right.n) < 0) return -1;
+    PyObject *learned = spec_item(spec, "learned");
+    if (learned == NULL) return -1;
+    if (learned == Py_None) return 0;
+    if (l->lookahead != 0) {
+        PyErr_SetString(PyExc_ValueError, "compiled tick: a learned look-ahead with lookahead");
+        return -1;
+    }
+    l->learned = PyMem_Calloc(1, sizeof(Lookahead));
+    if (l->learned == NULL) { PyErr_NoMemory(); return -1; }
+    return lookahead_init(l->learned, learned);
 }
 
 void learner_free(Learner *l)
 {
     gvf_free(&l->right);
     gvf_free(&l->left);
+    if (l->learned != NULL) lookahead_free(l->learned);
+    PyMem_Free(l->learned);
+    l->learned = NULL;
 }
 
 /* TileCoder.active on ((sp, ep), (sv, ev)). */
@@ -518,7 +532,34 @@ int learner_step(Learner *l, const Reading *r, Signal *o)
     int learning = l->direction, heading = l->heading;
 
     double pred_visited = predict(l, x, nx, heading), pred_signal;
-    if (l->lookahead) {
+    long long k = l->lookahead;
+    double displacement = NAN;
+    if (l->learned != NULL) {
+        if (lookahead_target(l->learned, x, nx, sp, heading, speed, &k, &displacement) < 0)
+            return -1;
+        if (k) {
+            /* The highest prediction over the bins up to the predicted position's. */
+            long long ahead[MAX_ACTIVE];
+            if (l->layout != LAYOUT_CONJUNCTIVE) {
+                /* one position bin is velocity_bins indices (target() keeps k in the grid) */
+                for (int i = 1; i < nx; i++) ahead[i] = x[i];
+                pred_signal = -INFINITY;
+                for (long long j = 1; j <= k; j++) {
+                    ahead[0] = x[0] + j * heading * l->vb;
+                    double v = predict(l, ahead, nx, heading);
+                    if (v > pred_signal) pred_signal = v;
+                }
+            } else {  /* Python's max(): the first, then any greater */
+                for (long long j = 1; j <= k; j++) {
+                    coder_shift(l, x, nx, j, heading, ahead);
+                    double v = predict(l, ahead, nx, heading);
+                    if (j == 1 || v > pred_signal) pred_signal = v;
+                }
+            }
+        } else {
+            pred_signal = pred_visited;
+        }
+    } else if (l->lookahead) {
         long long ahead[MAX_ACTIVE];
         coder_shift(l, x, nx, l->lookahead, heading, ahead);
         pred_signal = predict(l, ahead, nx, heading);
@@ -545,6 +586,19 @@ int learner_step(Learner *l, const Reading *r, Signal *o)
     memcpy(l->x_last, x, (size_t)nx * sizeof(long long));
     l->n_x_last = nx;
     l->ticks++;
+    o->learned_latency_s = NAN;
+    if (l->learned != NULL) {
+        /* The time as the record holds it ('%.10g'), so that a replay times alike. */
+        char buf[32];
+        if (format_g10(r->t_s, buf) < 0) return -1;
+        double t_rec = PyOS_string_to_double(buf, NULL, NULL);
+        if (t_rec == -1.0 && PyErr_Occurred()) return -1;
+        if (lookahead_observe(l->learned, t_rec, x, nx, sp, speed, heading, token, contact) < 0)
+            return -1;
+        o->learned_latency_s = l->learned->est.latency_s;
+    }
+    o->lookahead_bins = k;
+    o->pred_displacement = displacement;
     o->pred_signal = pred_signal;
     o->pred_visited = pred_visited;
     o->delta = delta;
@@ -561,6 +615,8 @@ PyObject *learner_state(Learner *l)
     if (l->directional && gvf_push(&l->left) < 0) return NULL;
     PyObject *x_last = index_list(l->x_last, l->n_x_last);
     if (x_last == NULL) return NULL;
-    return Py_BuildValue("{s:N,s:L,s:i,s:i}", "x_last", x_last, "ticks", l->ticks,
-                         "heading", l->heading, "direction", l->direction);
+    PyObject *learned = l->learned != NULL ? lookahead_state(l->learned) : Py_NewRef(Py_None);
+    if (learned == NULL) { Py_DECREF(x_last); return NULL; }
+    return Py_BuildValue("{s:N,s:L,s:i,s:i,s:N}", "x_last", x_last, "ticks", l->ticks,
+                         "heading", l->heading, "direction", l->direction, "learned", learned);
 }

@@ -74,7 +74,7 @@ PyMODINIT_FUNC PyInit__fasttick(void)
 {
     if (PyType_Ready(&KernelType) < 0 || PyType_Ready(&TrialType) < 0 ||
         PyType_Ready(&RowsType) < 0 || PyType_Ready(&SignallerTwinType) < 0 ||
-        PyType_Ready(&AutomotionTwinType) < 0)
+        PyType_Ready(&AutomotionTwinType) < 0 || PyType_Ready(&LookaheadTwinType) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&moduledef);
     if (m == NULL) return NULL;
@@ -83,6 +83,7 @@ PyMODINIT_FUNC PyInit__fasttick(void)
         PyModule_AddObjectRef(m, "Rows", (PyObject *)&RowsType) < 0 ||
         PyModule_AddObjectRef(m, "SignallerTwin", (PyObject *)&SignallerTwinType) < 0 ||
         PyModule_AddObjectRef(m, "AutomotionTwin", (PyObject *)&AutomotionTwinType) < 0 ||
+        PyModule_AddObjectRef(m, "LookaheadTwin", (PyObject *)&LookaheadTwinType) < 0 ||
         PyModule_AddStringConstant(m, "SOURCE_HASH", PAVSIG_SOURCE_HASH) < 0) {
         Py_DECREF(m);
         return NULL;

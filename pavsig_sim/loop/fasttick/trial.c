@@ -55,7 +55,11 @@ static int trial_traverse(TrialObject *T, visitproc visit, void *arg)
     Py_VISIT(T->velocity_goal); Py_VISIT(T->limits_obj); Py_VISIT(T->state_codes);
     for (int s = 0; s < N_STR; s++) Py_VISIT(T->tables[s]);
     if (T->plant_ok) Py_VISIT(T->plant.noise_fn);
-    if (T->learner_ok) { Py_VISIT(T->learner.right.obj); Py_VISIT(T->learner.left.obj); }
+    if (T->learner_ok) {
+        Py_VISIT(T->learner.right.obj); Py_VISIT(T->learner.left.obj);
+        Lookahead *la = T->learner.learned;
+        if (la) { Py_VISIT(la->est.obj); Py_VISIT(la->est.add); }
+    }
     return 0;
 }
 
@@ -391,10 +395,10 @@ static int append_row(TrialObject *T, double t, long long motion, const Reading 
     w->f[F_CUMULANT] = s->cumulant; w->f[F_PRED_SIGNAL] = s->pred_signal;
     w->f[F_PRED_VISITED] = s->pred_visited; w->f[F_DELTA] = s->delta;
     w->f[F_VELOCITY] = velocity;
-    /* Fixed mode, as Signaller.step writes it: the configured look-ahead, and nan for what
-     * only the learned look-ahead predicts (fast.not_covered keeps learned mode in Python). */
-    w->f[F_PRED_DISPLACEMENT] = NAN; w->f[F_LEARNED_LATENCY] = NAN;
-    w->i[I_LOOKAHEAD_BINS] = T->learner.lookahead;
+    /* The bins read, and what the learned look-ahead predicts (nan in fixed mode). */
+    w->f[F_PRED_DISPLACEMENT] = s->pred_displacement;
+    w->f[F_LEARNED_LATENCY] = s->learned_latency_s;
+    w->i[I_LOOKAHEAD_BINS] = s->lookahead_bins;
     w->i[I_MOTION] = motion; w->i[I_DIRECTION] = s->heading;
     w->i[I_SH_TICKS] = r->pos[0]; w->i[I_SH_SPEED] = r->speed[0]; w->i[I_SH_LOAD] = r->load[0];
     w->i[I_EL_TICKS] = r->pos[1]; w->i[I_EL_SPEED] = r->speed[1]; w->i[I_EL_LOAD] = r->load[1];

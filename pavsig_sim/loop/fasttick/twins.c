@@ -1,6 +1,7 @@
 /* The compiled kernels one at a time, for the kernel-level tests (tests/loop/test_twins.py):
  * the signaller's step (normaliser, tile coder, direction rule, learners, token rule), the
- * automotion sequencer and the velocity goal, each callable on its own, so a test that runs
+ * learned look-ahead (position GVFs, latency estimator, controller), the automotion sequencer
+ * and the velocity goal, each callable on its own, so a test that runs
  * a Python unit and its twin side by side names the kernel that differs. */
 #include "fasttick.h"
 
@@ -31,6 +32,10 @@ static int st_init(SignallerTwin *S, PyObject *args, PyObject *kwds)
 static int st_traverse(SignallerTwin *S, visitproc visit, void *arg)
 {
     if (S->ok) { Py_VISIT(S->l.right.obj); Py_VISIT(S->l.left.obj); }
+    if (S->ok && S->l.learned) {
+        Py_VISIT(S->l.learned->est.obj);
+        Py_VISIT(S->l.learned->est.add);
+    }
     return 0;
 }
 
@@ -54,11 +59,13 @@ static PyObject *st_step(SignallerTwin *S, PyObject *args)
         return NULL;
     Signal s;
     if (learner_step(&S->l, &r, &s) < 0) return NULL;
-    return Py_BuildValue("{s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:i,s:i,s:i,s:i}", "sp", s.sp, "sv",
-                         s.sv, "ep", s.ep, "ev", s.ev, "cumulant", s.cumulant, "pred_visited",
-                         s.pred_visited, "pred_signal", s.pred_signal, "delta", s.delta, "token",
-                         s.token, "source", s.source, "contact", s.contact, "heading",
-                         s.heading);
+    return Py_BuildValue("{s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:i,s:i,s:i,s:i,s:L,s:d,s:d}", "sp",
+                         s.sp, "sv", s.sv, "ep", s.ep, "ev", s.ev, "cumulant", s.cumulant,
+                         "pred_visited", s.pred_visited, "pred_signal", s.pred_signal, "delta",
+                         s.delta, "token", s.token, "source", s.source, "contact", s.contact,
+                         "heading", s.heading, "lookahead_bins", s.lookahead_bins,
+                         "pred_displacement", s.pred_displacement, "learned_latency_s",
+                         s.learned_latency_s);
 }
 
 static PyObject *st_state(SignallerTwin *S, PyObject *Py_UNUSED(ignored))
@@ -198,3 +205,174 @@ PyObject *twin_ramp_velocity(PyObject *self, PyObject *args)
     double v = ramp_velocity(&r, t);
     return Py_BuildValue("(dL)", v, stick_speed_units(v));
 }
+
+/* ------------------------------------------------------------------ LookaheadTwin */
+
+typedef struct {
+    PyObject_HEAD
+    Lookahead la;
+    int ok;
+} LookaheadTwin;
+
+static int lt_init(LookaheadTwin *L, PyObject *args, PyObject *kwds)
+{
+    PyObject *spec;
+    static char *kwlist[] = {"spec", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!", kwlist, &PyDict_Type, &spec)) return -1;
+    if (L->ok) {
+        PyErr_SetString(PyExc_RuntimeError, "LookaheadTwin is initialised once");
+        return -1;
+    }
+    if (lookahead_init(&L->la, spec) < 0) { lookahead_free(&L->la); return -1; }
+    L->ok = 1;
+    return 0;
+}
+
+static int lt_traverse(LookaheadTwin *L, visitproc visit, void *arg)
+{
+    if (L->ok) { Py_VISIT(L->la.est.obj); Py_VISIT(L->la.est.add); }
+    return 0;
+}
+
+static void lt_dealloc(LookaheadTwin *L)
+{
+    PyObject_GC_UnTrack(L);
+    if (L->ok) lookahead_free(&L->la);
+    Py_TYPE(L)->tp_free((PyObject *)L);
+}
+
+static int lt_ready(LookaheadTwin *L)
+{
+    if (L->ok) return 0;
+    PyErr_SetString(PyExc_RuntimeError, "LookaheadTwin: not initialised");
+    return -1;
+}
+
+/* A feature list argument, each index inside the position GVFs' features. */
+static int lt_indices(LookaheadTwin *L, PyObject *seq, long long *x, int *n)
+{
+    return read_indices(seq, x, n, L->la.gvf.n);
+}
+
+static PyObject *lt_gvf_update(LookaheadTwin *L, PyObject *args)
+{
+    PyObject *xl_obj, *x_obj;
+    double cumulant, dt_s, rho = 1.0;
+    long long xl[MAX_ACTIVE], x[MAX_ACTIVE];
+    int nl, nx;
+    if (lt_ready(L) < 0 || !PyArg_ParseTuple(args, "OdOd|d", &xl_obj, &cumulant, &x_obj, &dt_s,
+                                             &rho))
+        return NULL;
+    if (lt_indices(L, xl_obj, xl, &nl) < 0 || lt_indices(L, x_obj, x, &nx) < 0) return NULL;
+    posgvf_update(&L->la.gvf, xl, nl, cumulant, x, nx, dt_s, rho);
+    Py_RETURN_NONE;
+}
+
+static PyObject *lt_gvf_predict(LookaheadTwin *L, PyObject *arg)
+{
+    long long x[MAX_ACTIVE];
+    int nx;
+    double out[MAX_HORIZONS];
+    if (lt_ready(L) < 0 || lt_indices(L, arg, x, &nx) < 0) return NULL;
+    posgvf_predict(&L->la.gvf, x, nx, out);
+    PyObject *list = PyList_New(L->la.gvf.nh);
+    if (list == NULL) return NULL;
+    for (int h = 0; h < L->la.gvf.nh; h++) {
+        PyObject *v = PyFloat_FromDouble(out[h]);
+        if (v == NULL) { Py_DECREF(list); return NULL; }
+        PyList_SET_ITEM(list, h, v);
+    }
+    return list;
+}
+
+static PyObject *lt_gvf_at(LookaheadTwin *L, PyObject *args)
+{
+    PyObject *x_obj;
+    double horizon_s, trust = 0.0;
+    long long x[MAX_ACTIVE];
+    int nx;
+    if (lt_ready(L) < 0 || !PyArg_ParseTuple(args, "Od|d", &x_obj, &horizon_s, &trust) ||
+        lt_indices(L, x_obj, x, &nx) < 0)
+        return NULL;
+    return PyFloat_FromDouble(posgvf_at(&L->la.gvf, x, nx, horizon_s, trust));
+}
+
+static PyObject *lt_est_step(LookaheadTwin *L, PyObject *args)
+{
+    double t_s, pos_norm;
+    int token, heading, contact = 0;
+    long long speed;
+    if (lt_ready(L) < 0 || !PyArg_ParseTuple(args, "dpLid|p", &t_s, &token, &speed, &heading,
+                                             &pos_norm, &contact))
+        return NULL;
+    if (latest_step(&L->la.est, t_s, token, speed, heading, pos_norm, contact) < 0) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *lt_target(LookaheadTwin *L, PyObject *args)
+{
+    PyObject *x_obj;
+    double pos_norm;
+    int heading;
+    long long speed, x[MAX_ACTIVE], k;
+    int nx;
+    double disp;
+    if (lt_ready(L) < 0 || !PyArg_ParseTuple(args, "OdiL", &x_obj, &pos_norm, &heading, &speed) ||
+        lt_indices(L, x_obj, x, &nx) < 0)
+        return NULL;
+    if (lookahead_target(&L->la, x, nx, pos_norm, heading, speed, &k, &disp) < 0) return NULL;
+    return Py_BuildValue("(Ld)", k, disp);
+}
+
+static PyObject *lt_observe(LookaheadTwin *L, PyObject *args)
+{
+    PyObject *x_obj;
+    double t_s, pos_norm;
+    long long speed, x[MAX_ACTIVE];
+    int heading, token, contact = 0, nx;
+    if (lt_ready(L) < 0 || !PyArg_ParseTuple(args, "dOdLip|p", &t_s, &x_obj, &pos_norm, &speed,
+                                             &heading, &token, &contact) ||
+        lt_indices(L, x_obj, x, &nx) < 0)
+        return NULL;
+    if (lookahead_observe(&L->la, t_s, x, nx, pos_norm, speed, heading, token, contact) < 0)
+        return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *lt_state(LookaheadTwin *L, PyObject *Py_UNUSED(ignored))
+{
+    if (lt_ready(L) < 0) return NULL;
+    return lookahead_state(&L->la);
+}
+
+static PyMethodDef lt_methods[] = {
+    {"gvf_update", (PyCFunction)lt_gvf_update, METH_VARARGS,
+     "gvf_update(x_last, cumulant, x, dt_s, rho=1.0): PositionGVF.update."},
+    {"gvf_predict", (PyCFunction)lt_gvf_predict, METH_O, "gvf_predict(x): PositionGVF.predict."},
+    {"gvf_at", (PyCFunction)lt_gvf_at, METH_VARARGS,
+     "gvf_at(x, horizon_s, trust=0.0): PositionGVF.at."},
+    {"est_step", (PyCFunction)lt_est_step, METH_VARARGS,
+     "est_step(t_s, token, speed_units, heading, pos_norm, contact=False): "
+     "LatencyEstimator.step."},
+    {"target", (PyCFunction)lt_target, METH_VARARGS,
+     "target(x, pos_norm, heading, speed_units): LearnedLookahead.target, (k, displacement)."},
+    {"observe", (PyCFunction)lt_observe, METH_VARARGS,
+     "observe(t_s, x, pos_norm, speed_units, heading, token, contact=False): "
+     "LearnedLookahead.observe."},
+    {"state", (PyCFunction)lt_state, METH_NOARGS,
+     "The twins' scalars by the Python objects' names: {lookahead, gvf, latency}."},
+    {NULL, NULL, 0, NULL}};
+
+PyTypeObject LookaheadTwinType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "pavsig_sim.loop._fasttick.LookaheadTwin",
+    .tp_doc = "LookaheadTwin(spec): the compiled learned look-ahead (fast.learned_spec), its "
+              "position GVFs, latency estimator and controller each callable on its own.",
+    .tp_basicsize = sizeof(LookaheadTwin),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)lt_init,
+    .tp_dealloc = (destructor)lt_dealloc,
+    .tp_traverse = (traverseproc)lt_traverse,
+    .tp_methods = lt_methods,
+};
