@@ -5,12 +5,13 @@ Chipmunk steps) is under 5 us. The compiled module ``pavsig_sim.loop._fasttick``
 ``pavsig_sim/loop/fasttick/``, built by ``pip install`` where a C compiler is present) runs
 the whole tick in C: the simulated arm's readout and contact callbacks, the signaller and its
 learners, the learned look-ahead (its position GVFs, latency estimator and controller; a
-timed reversal goes to the Python estimator's median), the automotion sequencer, the velocity goal, the event queue and the record rows,
-with their CSV text. What it does not compile it calls in Python: the human operator (its
-model changes often; called only on the ticks its ``hold_until_s`` does not cover, the
-command reused on the others), the event log's touch rule (on the few ticks where it can change
-anything), the loop clock's and the sensors' random draws (a block at a time), the audio
-cue's delivery. docs/performance.md has the measurements behind these choices.
+timed reversal goes to the Python estimator's median), the automotion sequencer, the
+velocity goal, the event queue and the record rows, with their CSV text. What it does not
+compile it calls in Python: the human operator (its model changes often; called only on the
+ticks its ``hold_until_s`` does not cover, the command reused on the others), the event
+log's touch rule (on the few ticks where it can change anything), the loop clock's and the
+sensors' random draws (a block at a time), the audio cue's delivery. docs/performance.md
+has the measurements behind these choices.
 
 What it covers is declared in the configuration schema, leaf by leaf (``compiled`` in
 pavsig_sim/core/schema/leaf.py): a leaf it does not implement (``"python"``) at any value but
@@ -157,18 +158,26 @@ def _parts_not_covered(parts: TrialSetup) -> str | None:
     """Why the parts built for this run are not the ones the compiled twin mirrors."""
     from pavsig_sim.core.rules import DirectionOfMotion, Normaliser
     from pavsig_sim.core.timing import LoopClock
-    from pavsig_sim.learners import DirectionalGTD, TDLambda, TileCoder
+    from pavsig_sim.learners import DirectionalGTD, PositionGVF, TDLambda, TileCoder
+    from pavsig_sim.loop.lookahead import LatencyEstimator, LearnedLookahead
     from pavsig_sim.loop.signalling import Signaller
     from pavsig_sim.operators.automotion import Automotion
     from pavsig_sim.operators.human import HumanOperator
     from pavsig_sim.operators.internal import InternalModelHuman
 
     s = parts.signaller
+    la = s.learned
+    learned = la is None or (
+        type(la) is LearnedLookahead
+        and type(la.gvf) is PositionGVF
+        and type(la.latency) is LatencyEstimator
+    )
     checks = (
         (type(s) is Signaller, "signaller"),
         (type(s.learner) in (TDLambda, DirectionalGTD), "learner"),
         (type(s.coder) is TileCoder and s.coder.n_joints == 2, "tile coder"),
         (type(s.normaliser) is Normaliser, "normaliser"),
+        (learned, "learned look-ahead"),
         (type(s.direction_rule) is DirectionOfMotion, "direction rule"),
         # Both person models are Python objects the compiled tick calls, as the Python loop does.
         (type(parts.operator) in (Automotion, HumanOperator, InternalModelHuman), "operator"),

@@ -166,6 +166,7 @@ int latest_step(LatEst *e, double t_s, int token, long long speed_units, int hea
                 double pos_norm, int contact);
 int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit);  /* learn.c */
 PyObject *index_list(const long long *x, int n);
+int double_buffer(PyObject *v, const char *name, Py_buffer *view, double **data, Py_ssize_t n);
 
 typedef struct {
     int directional;  /* 0: one TD(lambda) GVF; 1: DirectionalGTD (right, left) */

@@ -38,14 +38,11 @@ static int set_double(PyObject *o, const char *name, double value)
     return rc;
 }
 
-static int attr_buffer(PyObject *o, const char *name, Py_buffer *view, double **data,
-                       Py_ssize_t n)
+/* The writable buffer of `v`, which must be n contiguous doubles (an array('d')). */
+int double_buffer(PyObject *v, const char *name, Py_buffer *view, double **data, Py_ssize_t n)
 {
-    PyObject *v = PyObject_GetAttrString(o, name);
-    if (v == NULL) return -1;
-    int rc = PyObject_GetBuffer(v, view, PyBUF_WRITABLE | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS);
-    Py_DECREF(v);
-    if (rc < 0) return -1;
+    if (PyObject_GetBuffer(v, view, PyBUF_WRITABLE | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0)
+        return -1;
     if (view->itemsize != (Py_ssize_t)sizeof(double) || view->len != n * view->itemsize ||
         view->format == NULL || strcmp(view->format, "d") != 0) {
         PyBuffer_Release(view);
@@ -56,6 +53,16 @@ static int attr_buffer(PyObject *o, const char *name, Py_buffer *view, double **
     }
     *data = (double *)view->buf;
     return 0;
+}
+
+static int attr_buffer(PyObject *o, const char *name, Py_buffer *view, double **data,
+                       Py_ssize_t n)
+{
+    PyObject *v = PyObject_GetAttrString(o, name);
+    if (v == NULL) return -1;
+    int rc = double_buffer(v, name, view, data, n);
+    Py_DECREF(v);
+    return rc;
 }
 
 int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit)

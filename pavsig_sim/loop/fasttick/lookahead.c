@@ -11,22 +11,6 @@
 
 /* ------------------------------------------------------------------ spec helpers */
 
-static int get_buffer(PyObject *v, Py_buffer *view, double **data, Py_ssize_t n)
-{
-    if (PyObject_GetBuffer(v, view, PyBUF_WRITABLE | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0)
-        return -1;
-    if (view->itemsize != (Py_ssize_t)sizeof(double) || view->len != n * view->itemsize ||
-        view->format == NULL || strcmp(view->format, "d") != 0) {
-        PyBuffer_Release(view);
-        view->obj = NULL;
-        PyErr_Format(PyExc_ValueError, "compiled tick: a position-GVF array is not %zd doubles",
-                     n);
-        return -1;
-    }
-    *data = (double *)view->buf;
-    return 0;
-}
-
 /* spec[key], a sequence of exactly n items (a new reference to its fast form). */
 static PyObject *spec_seq(PyObject *spec, const char *key, Py_ssize_t n)
 {
@@ -60,7 +44,7 @@ static int spec_buffers(PyObject *spec, const char *key, Py_buffer *views, doubl
     PyObject *fast = spec_seq(spec, key, nh);
     if (fast == NULL) return -1;
     for (int h = 0; h < nh; h++) {
-        if (get_buffer(PySequence_Fast_GET_ITEM(fast, h), &views[h], &data[h], n) < 0) {
+        if (double_buffer(PySequence_Fast_GET_ITEM(fast, h), key, &views[h], &data[h], n) < 0) {
             Py_DECREF(fast);
             return -1;
         }
@@ -108,7 +92,7 @@ int posgvf_init(PosGVF *g, PyObject *spec)
         spec_buffers(spec, "s", g->sbuf, g->s, g->nh, g->n) < 0)
         return -1;
     PyObject *seen = spec_item(spec, "seen");
-    if (seen == NULL || get_buffer(seen, &g->seenbuf, &g->seen, g->n) < 0) return -1;
+    if (seen == NULL || double_buffer(seen, "seen", &g->seenbuf, &g->seen, g->n) < 0) return -1;
     return 0;
 }
 
