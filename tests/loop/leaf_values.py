@@ -111,6 +111,13 @@ CONTEXT: dict[str, dict[str, Any]] = {
             "latency_margin_sd",
         )
     },  # fmt: skip
+    # the horizons past the first are read once a partner takes longer than it to react, and
+    # before their tiles have the experience position_trust asks for
+    "learner.position_horizons": {
+        "learner.lookahead_mode": "learned",
+        "automotion.reaction_delay_s": 0.3,
+        "learner.position_trust": 0.0,
+    },
     "learner.gtd_alpha": {"learner.kind": "gtd"},
     "learner.gtd_beta": {"learner.kind": "gtd"},
     "signalling.direction_rule": {"learner.kind": "gtd"},
@@ -134,6 +141,12 @@ VALUES: dict[str, list[Any]] = {
     "touches.separation_s": [5.0],
     "sensors.still_below_units": [0.0],  # noise on still joints too (2.5 rarely shows)
     "learner.gvf": ["tdrc"],  # a family kind, as learner.kind = gvf names one
+    # values of the learned look-ahead's that move a 3-motion trial's ticks (it times only a
+    # few reversals; nearer the defaults they time the same ones alike)
+    "learner.position_horizons": [2],
+    "learner.latency_onset_fraction": [0.3],
+    "learner.latency_quiet_s": [3.0],
+    "learner.latency_window": [2],
 }
 #: Leaves whose value is not in the bytes of a record, with why (their cases still run).
 NO_EFFECT: dict[str, str] = {
