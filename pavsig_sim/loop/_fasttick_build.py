@@ -20,6 +20,7 @@ SOURCES = (
     "kernel.c",
     "plant.c",
     "learn.c",
+    "lookahead.c",
     "rows.c",
 )
 HEADERS = ("fasttick.h",)
