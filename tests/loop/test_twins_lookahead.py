@@ -137,6 +137,10 @@ def test_the_position_gvf_twin_matches_it_on_a_random_stream() -> None:
     (rho = 0), repeated states and every horizon read, with and without trust."""
     cfg = with_values(Config(), {**LEARNED, "learner.position_horizons": 5})
     py, co = lookahead(cfg), lookahead(cfg)
+    for la in (py, co):  # what a flush must visit beside the features learned on: -0 weights
+        for h in range(5):  # (which adding +0 makes +0), and traces no step here writes
+            la.gvf._k[h][500] = la.gvf._k[h][3] = -0.0
+            la.gvf._s[h][900] = 1e-3 * (h + 1)
     twin = fast._fasttick.LookaheadTwin(fast.learned_spec(co))
     rng = np.random.default_rng(11)
     n = py.gvf.n_features

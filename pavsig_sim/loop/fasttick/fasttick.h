@@ -129,6 +129,10 @@ typedef struct {  /* PositionGVF: its arrays are the Python object's */
     double hs[MAX_HORIZONS], inv_tau[MAX_HORIZONS], g[MAX_HORIZONS], d[MAX_HORIZONS];
     double gamma_last[MAX_HORIZONS], v_old[MAX_HORIZONS];
     double alpha, lam, g_min;
+    /* Per horizon, the features a flush can change (see lookahead.c's `untouched`): bit h of
+     * marks[i] says whether i is in listed[h]. */
+    unsigned char *marks;
+    Py_ssize_t *listed[MAX_HORIZONS], n_listed[MAX_HORIZONS], cap[MAX_HORIZONS];
 } PosGVF;
 
 typedef struct {  /* LatencyEstimator */
@@ -160,8 +164,8 @@ int lookahead_observe(Lookahead *la, double t_s, const long long *x, int nx, dou
                       long long speed_units, int heading, int token, int contact);
 void posgvf_predict(const PosGVF *g, const long long *x, int n, double *out);
 double posgvf_at(const PosGVF *g, const long long *x, int n, double horizon_s, double trust);
-void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
-                   int nx, double dt_s, double rho);
+int posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
+                  int nx, double dt_s, double rho);
 int latest_step(LatEst *e, double t_s, int token, long long speed_units, int heading,
                 double pos_norm, int contact);
 int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit);  /* learn.c */

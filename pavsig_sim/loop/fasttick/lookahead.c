@@ -67,6 +67,25 @@ static PyObject *double_list(const double *x, int n)
 
 /* ------------------------------------------------------------------ PositionGVF */
 
+/* A feature a flush with a finite D leaves as it is: s = +0 (so k + s D adds a zero and s g
+ * stays +0) and k not -0 (which adding +0 would turn into +0). Every other feature of horizon
+ * h is in its list (marks bit h), so a flush need visit only those. */
+static int untouched(double k, double s)
+{
+    return s == 0.0 && !signbit(s) && !(k == 0.0 && signbit(k));
+}
+
+static int mark(PosGVF *g, int h, Py_ssize_t i)
+{
+    unsigned char bit = (unsigned char)(1u << h);
+    if (g->marks[i] & bit) return 0;
+    if (grow((void **)&g->listed[h], &g->cap[h], g->n_listed[h] + 1, sizeof(Py_ssize_t)) < 0)
+        return -1;
+    g->marks[i] |= bit;
+    g->listed[h][g->n_listed[h]++] = i;
+    return 0;
+}
+
 int posgvf_init(PosGVF *g, PyObject *spec)
 {
     long long n, nh, last, cut;
@@ -93,6 +112,11 @@ int posgvf_init(PosGVF *g, PyObject *spec)
         return -1;
     PyObject *seen = spec_item(spec, "seen");
     if (seen == NULL || double_buffer(seen, "seen", &g->seenbuf, &g->seen, g->n) < 0) return -1;
+    g->marks = PyMem_Calloc((size_t)g->n, 1);
+    if (g->marks == NULL) { PyErr_NoMemory(); return -1; }
+    for (int h = 0; h < g->nh; h++)
+        for (Py_ssize_t i = 0; i < g->n; i++)
+            if (!untouched(g->k[h][i], g->s[h][i]) && mark(g, h, i) < 0) return -1;
     return 0;
 }
 
@@ -103,17 +127,12 @@ void posgvf_free(PosGVF *g)
         if (g->sbuf[h].obj) PyBuffer_Release(&g->sbuf[h]);
     }
     if (g->seenbuf.obj) PyBuffer_Release(&g->seenbuf);
-}
-
-static int check_indices(const PosGVF *g, const long long *x, int n)
-{
-    for (int i = 0; i < n; i++) {
-        if (x[i] < 0 || x[i] >= g->n) {
-            PyErr_SetString(PyExc_IndexError, "position GVF: feature index out of range");
-            return -1;
-        }
+    for (int h = 0; h < MAX_HORIZONS; h++) {
+        PyMem_Free(g->listed[h]);
+        g->listed[h] = NULL;
     }
-    return 0;
+    PyMem_Free(g->marks);
+    g->marks = NULL;
 }
 
 static double value(const PosGVF *g, int h, const long long *x, int n)
@@ -152,20 +171,38 @@ double posgvf_at(const PosGVF *g, const long long *x, int n, double horizon_s, d
 }
 
 /* PositionGVF._flush: nk += ns * d; ns = 0 (clear) or ns *= g; elementwise, numpy's own IEEE
- * operations. */
-static void flush(PosGVF *g, int h, int clear)
+ * operations, on the listed features only where D is finite (the others it leaves as they
+ * are). A clear leaves every s at +0: only the features whose k is -0 stay listed. */
+static int flush(PosGVF *g, int h, int clear)
 {
     double *k = g->k[h], *s = g->s[h], d = g->d[h], gg = g->g[h];
-    for (Py_ssize_t i = 0; i < g->n; i++) {
+    int all = !isfinite(d);
+    Py_ssize_t *listed = g->listed[h];
+    Py_ssize_t n = all ? g->n : g->n_listed[h];
+    for (Py_ssize_t j = 0; j < n; j++) {
+        Py_ssize_t i = all ? j : listed[j];
         k[i] += s[i] * d;
         s[i] = clear ? 0.0 : s[i] * gg;
     }
     g->d[h] = 0.0;
     g->g[h] = 1.0;
+    if (!clear) return 0;
+    unsigned char bit = (unsigned char)(1u << h);
+    Py_ssize_t kept = 0;
+    for (Py_ssize_t j = 0; j < g->n_listed[h]; j++) {  /* compacted in place: kept <= j */
+        Py_ssize_t i = listed[j];
+        if (untouched(k[i], s[i])) g->marks[i] &= (unsigned char)~bit;
+        else listed[kept++] = i;
+    }
+    g->n_listed[h] = kept;
+    if (all)  /* the pass changed unlisted features too */
+        for (Py_ssize_t i = 0; i < g->n; i++)
+            if (!untouched(k[i], s[i]) && mark(g, h, i) < 0) return -1;
+    return 0;
 }
 
-void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
-                   int nx, double dt_s, double rho)
+int posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
+                  int nx, double dt_s, double rho)
 {
     double *gl = g->gamma_last;
     if (rho == 0.0) {
@@ -173,7 +210,7 @@ void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, cons
             for (int h = 0; h < g->nh; h++) gl[h] = 0.0;
             g->cut = 1;
         }
-        return;
+        return 0;
     }
     g->cut = 0;
     double lam = g->lam, alpha = g->alpha;
@@ -195,7 +232,7 @@ void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, cons
         gl[h] = gamma;
         double gg, v_old;
         if (decay == 0.0) {
-            flush(g, h, 1);
+            if (flush(g, h, 1) < 0) return -1;
             gg = 1.0; d = 0.0; zx = 0.0; v_old = v;
         } else {
             double g0 = g->g[h];
@@ -203,6 +240,8 @@ void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, cons
             gg = g0 * decay;
             v_old = g->v_old[h];
         }
+        for (int i = 0; i < nl; i++)  /* the features whose k and s this step writes */
+            if (mark(g, h, (Py_ssize_t)xl[i]) < 0) return -1;
         double inc = (1.0 - alpha * decay * zx) / gg;
         double corr = alpha * (v - v_old);
         for (int i = 0; i < nl; i++) {
@@ -212,8 +251,9 @@ void posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, cons
         g->d[h] = d + alpha * (delta + v - v_old) * gg;
         g->g[h] = gg;
         g->v_old[h] = v_next;
-        if (gg < g->g_min) flush(g, h, 0);
+        if (gg < g->g_min && flush(g, h, 0) < 0) return -1;
     }
+    return 0;
 }
 
 PyObject *posgvf_state(const PosGVF *g)
@@ -485,7 +525,7 @@ int lookahead_observe(Lookahead *la, double t_s, const long long *x, int nx, dou
     if (latest_step(lat, t_s, token, speed_units, heading, pos_norm, contact) < 0) return -1;
     if (!la->has_anchor || (!la->on_policy && (lat->react_h || lat->slowing))) {
         if (la->has_anchor && !la->cut) {
-            posgvf_update(&la->gvf, la->ax, la->nax, 0.0, x, nx, 0.0, 0.0);
+            if (posgvf_update(&la->gvf, la->ax, la->nax, 0.0, x, nx, 0.0, 0.0) < 0) return -1;
             la->cut = 1;
         }
         memcpy(la->ax, x, (size_t)nx * sizeof(long long));
@@ -496,8 +536,9 @@ int lookahead_observe(Lookahead *la, double t_s, const long long *x, int nx, dou
     la->cut = 0;
     la->since++;
     if (la->since >= la->every_ticks) {
-        posgvf_update(&la->gvf, la->ax, la->nax, (double)heading * (pos_norm - la->ap), x, nx,
-                      t_s - la->at, 1.0);
+        if (posgvf_update(&la->gvf, la->ax, la->nax, (double)heading * (pos_norm - la->ap), x,
+                          nx, t_s - la->at, 1.0) < 0)
+            return -1;
         memcpy(la->ax, x, (size_t)nx * sizeof(long long));
         la->nax = nx; la->ap = pos_norm; la->at = t_s;
         la->since = 0;

@@ -264,7 +264,7 @@ static PyObject *lt_gvf_update(LookaheadTwin *L, PyObject *args)
                                              &rho))
         return NULL;
     if (lt_indices(L, xl_obj, xl, &nl) < 0 || lt_indices(L, x_obj, x, &nx) < 0) return NULL;
-    posgvf_update(&L->la.gvf, xl, nl, cumulant, x, nx, dt_s, rho);
+    if (posgvf_update(&L->la.gvf, xl, nl, cumulant, x, nx, dt_s, rho) < 0) return NULL;
     Py_RETURN_NONE;
 }
 
