@@ -16,6 +16,7 @@ SOURCES = (
     "trial.c",
     "motion.c",
     "twins.c",
+    "plant_twin.c",
     "kernel.c",
     "plant.c",
     "learn.c",

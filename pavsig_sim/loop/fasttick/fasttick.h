@@ -95,6 +95,11 @@ typedef struct {
 int plant_read(Plant *p, double t_s, Reading *out);
 int plant_command(Plant *p, double t_s, long long goal, long long speed);
 PyObject *plant_state(Plant *p);
+void plant_set_goal(Plant *p, int joint, long long goal_ticks, long long speed_units);
+long long plant_signed_load(double err, double impulse, double per_impulse, long long max_units);
+typedef void (*Callback)(void *arb, void *space, void *data);  /* Chipmunk's */
+PyObject *plant_wall_data(Plant *p, PyObject *index);
+PyObject *callback_addresses(Callback begin, Callback pre_solve, Callback separate);
 extern void pavsig_begin(void *arb, void *space, void *data);
 extern void pavsig_separate(void *arb, void *space, void *data);
 extern void pavsig_pre_solve(void *arb, void *space, void *data);
@@ -207,6 +212,8 @@ typedef struct {
     int phase, pending, has_goal;
     double phase_start_s, timeout_s;
     double delay_s, act_at_s;  /* automotion.reaction_delay_s; when a pending back-off starts */
+    /* The sequencer's own timer (operators/automotion.py SequencerTimer); period 0: none. */
+    double timer_period_s, timer_granularity_s, timer_phase_s, timer_tick_phase_s;
 } Automotion;
 
 typedef struct {
@@ -219,6 +226,7 @@ int automotion_init(Automotion *a, PyObject *auto_spec, PyObject *states);
 void automotion_act(Automotion *a, double t_s, long long shoulder, double *velocity,
                     int *has_goal, long long *goal, long long *speed, int *state);
 void automotion_perceive(Automotion *a, double now_s);
+double automotion_next_fire_s(const Automotion *a, double t_s);
 void goal_for_velocity(const GoalRule *g, long long present_ticks, double v_units,
                        long long *goal_out, long long *speed_out);
 
@@ -284,6 +292,8 @@ Event kernel_pop(KernelObject *k);  /* the caller owns the callback's reference 
 
 extern PyTypeObject TrialType;
 extern PyTypeObject SignallerTwinType, AutomotionTwinType, LookaheadTwinType; /* twins.c */
+extern PyTypeObject PlantTwinType;  /* plant_twin.c */
+PyObject *twin_signed_load(PyObject *self, PyObject *args);
 PyObject *twin_velocity_goal(PyObject *self, PyObject *args);
 PyObject *twin_ramp_velocity(PyObject *self, PyObject *args);
 
