@@ -94,8 +94,9 @@ def test_what_the_compiled_loop_does_not_cover_runs_in_python() -> None:
     s = simulate(c, sink=sink)
     assert s["path"] == "python" and "append_block" in s["path_reason"]
     assert len(sink.rows) == s["ticks"]
-    polled = with_values(c, {"automotion.poll_period_s": 0.01})
-    assert "poll_period_s" in (fast.not_covered(polled, None, None, NullSink()) or "")
+    python_leaf = declared("python")[0]  # a leaf only the Python loop implements
+    other = with_values(c, {python_leaf: valid_values(python_leaf)[0]})
+    assert python_leaf in (fast.not_covered(other, None, None, NullSink()) or "")
 
 
 @pytest.mark.parametrize("path", declared("python"))
