@@ -21,6 +21,7 @@ SOURCES = (
     "plant.c",
     "learn.c",
     "lookahead.c",
+    "latency.c",
     "rows.c",
 )
 HEADERS = ("fasttick.h",)

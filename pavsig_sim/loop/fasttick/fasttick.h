@@ -123,7 +123,7 @@ typedef struct {
     unsigned char *touched; long long *touched_list; Py_ssize_t n_touched;
 } GVF;
 
-/* ------------------------------------------------------------------ lookahead.c */
+/* ------------------------------------------------------------------ lookahead.c, latency.c */
 
 #define MAX_HORIZONS 8
 
@@ -171,6 +171,9 @@ void posgvf_predict(const PosGVF *g, const long long *x, int n, double *out);
 double posgvf_at(const PosGVF *g, const long long *x, int n, double horizon_s, double trust);
 int posgvf_update(PosGVF *g, const long long *xl, int nl, double cumulant, const long long *x,
                   int nx, double dt_s, double rho);
+int latest_init(LatEst *e, PyObject *spec);  /* latency.c */
+void latest_free(LatEst *e);
+PyObject *latest_state(const LatEst *e);
 int latest_step(LatEst *e, double t_s, int token, long long speed_units, int heading,
                 double pos_norm, int contact);
 int read_indices(PyObject *seq, long long *out, int *n, Py_ssize_t limit);  /* learn.c */

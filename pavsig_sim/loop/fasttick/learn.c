@@ -2,7 +2,7 @@
  * (pavsig_sim/loop/signalling.py), Normaliser and DirectionOfMotion.step (core/rules.py),
  * TileCoder.active and shift_position (learners/tiles.py), TDLambda (learners/td.py) and
  * GTDLambda / DirectionalGTD (learners/gtd.py); in learned mode, Signaller._step_learned
- * around the learned look-ahead's twins (lookahead.c).
+ * around the learned look-ahead's twins (lookahead.c, latency.c).
  *
  * The learners' arrays are the Python objects' own (array('d') buffers, which their numpy
  * views share), so the objects hold the learned weights when the trial ends. GTD's
