@@ -18,7 +18,9 @@ the seed-to-seed spread (for each seed alone the point with its lowest score; th
 per-seed optima) is reported beside it. The second alone understates: when one point is best
 at every seed it is 0 whatever the landscape. A choice leaf or a flag has no sd: its spread is
 the share (0 to 1) of the best tenth that chose the fitted value, its seed spread the share of
-the per-seed optima that did.
+the per-seed optima that did. The interval (pavsig_bench/calibrate_interval.py) accounts for the
+score's own noise: per leaf the range over the points whose mean score a one-sided test cannot
+tell from the best's (for a choice or a flag the values they chose); none with one seed.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from pavsig_bench import calibrate_search as search
+from pavsig_bench.calibrate_interval import LEVEL, indistinguishable, leaf_interval
 from pavsig_bench.calibrate_search import METHODS
 from pavsig_bench.calibrate_specs import FitSpec
 from pavsig_bench.calibrate_specs import parse_specs as parse_specs  # the command's entry
@@ -74,6 +77,11 @@ class CalibrationResult:
     seeds: list[int]
     method: str = "tpe"
     evaluations: list[dict[str, Any]] = field(default_factory=list)
+    # per leaf [lo, hi] (a choice's values) over the points indistinguishable from the best;
+    # None with one seed per point (no noise estimate)
+    interval: dict[str, list[Any] | None] = field(default_factory=dict)
+    indistinguishable: int | None = None  # how many points (the best among them)
+    score_noise_sd: float | None = None  # pooled sd of one seed's score
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for JSON."""
@@ -308,6 +316,13 @@ def calibrate(
     fitted = {s.key: _plain(s, leaves(fitted_cfg)[s.key]) for s in specs}
     spread = {s.key: _spread(s, [p[j] for p in top], fitted[s.key]) for j, s in enumerate(specs)}
     seed_spread = {s.key: _spread(s, per_seed[s.key], fitted[s.key]) for s in specs}
+    near = indistinguishable(ev.scores, b)
+    interval: dict[str, list[Any] | None] = {
+        s.key: None
+        if near is None
+        else leaf_interval([_leaves_at(specs, p)[s.key] for p in near.points], s.categorical)
+        for s in specs
+    }
     evals = [
         {"values": dict(zip([s.key for s in specs], p, strict=True)), "scores": v}
         for p, v in ev.scores.items()
@@ -324,6 +339,9 @@ def calibrate(
         seeds=seed_list,
         method=method,
         evaluations=evals,
+        interval=interval,
+        indistinguishable=None if near is None else len(near.points),
+        score_noise_sd=None if near is None else near.noise_sd,
     )
 
 
@@ -346,14 +364,32 @@ def spread_text(spec: FitSpec, result: CalibrationResult) -> str:
     """One fitted value with its spread, as the command and the TOML header say it."""
     k = spec.key
     v, sd, seed_sd = result.fitted[k], result.spread[k], result.seed_spread[k]
+    iv = result.interval.get(k)
+    if iv is None:
+        within = "no interval: one seed per point gives no estimate of the score's noise"
+    elif spec.categorical:
+        within = f"indistinguishable points chose {', '.join(json.dumps(x) for x in iv)}"
+    else:
+        within = f"interval [{iv[0]:.4g}, {iv[1]:.4g}] over the indistinguishable points"
     if spec.categorical:
         return (
             f"{k} = {json.dumps(v)} (chosen by {sd:.0%} of the best tenth of the points; by "
-            f"{seed_sd:.0%} of the per-seed optima)"
+            f"{seed_sd:.0%} of the per-seed optima; {within})"
         )
     return (
         f"{k} = {v:.6g} +- {sd:.2g} (sd over the best tenth of the points; "
-        f"sd of per-seed optima {seed_sd:.2g})"
+        f"sd of per-seed optima {seed_sd:.2g}; {within})"
+    )
+
+
+def interval_text(result: CalibrationResult) -> str:
+    """How many points the score cannot tell from the best, and at what noise."""
+    n = len(result.evaluations)
+    if result.indistinguishable is None:
+        return f"{n} points at one seed each: the score's noise is not estimated, no interval"
+    return (
+        f"{result.indistinguishable} of {n} points indistinguishable from the best (mean "
+        f"score, one-sided {LEVEL:.0%}; score noise sd {result.score_noise_sd:.3g} per seed)"
     )
 
 
@@ -407,6 +443,7 @@ def fitted_toml(
         f"{result.wall_time_s:.0f} s)"
     ]
     header += [f"# {spread_text(s, result)}" for s in specs]
+    header.append(f"# {interval_text(result)}")
     return "\n".join(header) + "\n" + to_toml(fitted_config(base, result))
 
 

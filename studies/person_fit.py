@@ -154,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         "truth": TRUTH,
         "fitted": fit_res["fitted"],
         "spread": fit_res["spread"],
+        "interval": fit_res.get("interval", {}),
+        "indistinguishable": fit_res.get("indistinguishable"),
         "trials": fit_res["trials"],
     }
     for name, cfg in (("floor", truth), ("fitted_runs", fitted), ("defaults", base)):
@@ -173,13 +175,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result, sort_keys=True))
         return 0
-    print("key                        truth    fitted   +- spread   error")
+    print("key                        truth    fitted   +- spread   error   interval          goal")
     for k, v in TRUTH.items():
-        got = result["fitted"][k]
+        got, iv = result["fitted"][k], result["interval"].get(k)
+        inside = iv is not None and iv[0] <= v <= iv[1]
+        goal = "within 20 %" if abs(got - v) <= 0.2 * v else "in interval" if inside else "MISSED"
+        ivs = "none" if iv is None else f"[{iv[0]:.3f}, {iv[1]:.3f}]"
         print(
             f"{k:26s} {v:7.3f} {got:9.3f} {result['spread'][k]:9.3f} {100 * (got - v) / v:+6.0f} %"
+            f"   {ivs:17s} {goal}"
         )
-    print(f"({result['trials']} trials)")
+    print(f"({result['trials']} trials; {result['indistinguishable']} points indistinguishable)")
     print("compare vs target        score mean [min, max]      raw mean [min, max]")
     for name in ("floor", "pairs", "fitted_runs", "defaults"):
         s, r = result[name]["score"], result[name]["raw"]

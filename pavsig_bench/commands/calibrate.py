@@ -149,6 +149,7 @@ def calibrate(
     for s in specs:
         per = ", ".join(json.dumps(x) if s.categorical else f"{x:.4g}" for x in res.per_seed[s.key])
         print(f"{cal.spread_text(s, res)}; per seed: {per}")
+    print(cal.interval_text(res))
     print(
         f"score {res.score_before:.3f} at the start -> {res.score_after:.3f} fitted; "
         f"{res.trials} simulated trials in {res.wall_time_s:.1f} s"
