@@ -37,7 +37,12 @@ from typing import Any
 import numpy as np
 
 from pavsig_bench import calibrate_search as search
-from pavsig_bench.calibrate_interval import LEVEL, indistinguishable, leaf_interval
+from pavsig_bench.calibrate_interval import (
+    LEVEL,
+    Indistinguishable,
+    indistinguishable,
+    leaf_interval,
+)
 from pavsig_bench.calibrate_search import METHODS
 from pavsig_bench.calibrate_specs import FitSpec
 from pavsig_bench.calibrate_specs import parse_specs as parse_specs  # the command's entry
@@ -316,13 +321,7 @@ def calibrate(
     fitted = {s.key: _plain(s, leaves(fitted_cfg)[s.key]) for s in specs}
     spread = {s.key: _spread(s, [p[j] for p in top], fitted[s.key]) for j, s in enumerate(specs)}
     seed_spread = {s.key: _spread(s, per_seed[s.key], fitted[s.key]) for s in specs}
-    near = indistinguishable(ev.scores, b)
-    interval: dict[str, list[Any] | None] = {
-        s.key: None
-        if near is None
-        else leaf_interval([_leaves_at(specs, p)[s.key] for p in near.points], s.categorical)
-        for s in specs
-    }
+    interval, near = intervals(specs, ev.scores, b)
     evals = [
         {"values": dict(zip([s.key for s in specs], p, strict=True)), "scores": v}
         for p, v in ev.scores.items()
@@ -343,6 +342,19 @@ def calibrate(
         indistinguishable=None if near is None else len(near.points),
         score_noise_sd=None if near is None else near.noise_sd,
     )
+
+
+def intervals(
+    specs: Sequence[FitSpec], scores: dict[tuple[Any, ...], list[float]], best: tuple[Any, ...]
+) -> tuple[dict[str, list[Any] | None], Indistinguishable | None]:
+    """Per leaf, its interval over the points of `scores` indistinguishable from `best`
+    (pavsig_bench/calibrate_interval.py; as the fitted config holds them, so an int leaf
+    rounded), and those points; None for every leaf with one seed per point."""
+    near = indistinguishable(scores, best)
+    if near is None:
+        return {s.key: None for s in specs}, None
+    at = [_leaves_at(specs, p) for p in near.points]
+    return {s.key: leaf_interval([v[s.key] for v in at], s.categorical) for s in specs}, near
 
 
 def _plain(spec: FitSpec, v: Any) -> Any:

@@ -10,10 +10,13 @@ excess before the floor at 0, which still ranks runs the floored score ties):
 - **fitted_runs**: the configuration `pavsig calibrate TARGET --fit ...` wrote, at other seeds;
 - **defaults**: the model's defaults at those seeds (where the fit started).
 
-It also reports the pause term's sensitivity: the target statistic (the fraction of legs the
-kinematic detector flags) against ``human.pause_probability``, beside the fraction of legs in
-which the model actually paused (its ``operator_state``): how much of the pausing the term
-sees, and so how well it can identify that key.
+The fit is reported per key with its best-tenth `spread`, its `interval` over the points the
+score cannot tell from the best (pavsig_bench/calibrate_interval.py), and whether it is within
+20 % of the truth or the truth inside that interval. It also reports the pause term's
+sensitivity: the target statistic (the fraction of legs the kinematic detector flags) against
+``human.pause_probability``, beside the fraction of legs in which the model actually paused
+(its ``operator_state``): how much of the pausing the term sees, and so how well it can
+identify that key.
 
 Run: ``python studies/person_fit.py --out results/person-fit [--motions 50] [--seeds 5]
 [--budget 120] [--fit-seeds 2] [--jobs 2] [--json]``. The tables are docs/compare.md's

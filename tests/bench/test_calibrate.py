@@ -213,6 +213,8 @@ def test_a_killed_calibration_resumes_without_repeating_finished_trials(
     assert again.ran == budget - budget // 2 and resumed.trials == budget
     fresh = cal.calibrate(target, base, specs, _Serial(), tmp_path / "fresh", **kw)
     assert resumed.evaluations == fresh.evaluations and resumed.fitted == fresh.fitted
+    # one seed per point: no noise estimate, so no interval (not an invented one)
+    assert resumed.indistinguishable is None and set(resumed.interval.values()) == {None}
     if choice:
         assert resumed.fitted["human.model"] in ("internal", "reactive")
 
@@ -289,4 +291,12 @@ def test_a_hidden_choice_is_recovered_and_written_as_its_value(tmp_path, method)
     assert {e["values"]["human.model"] for e in res["evaluations"]} == {"internal", "reactive"}
     fitted = load_config(tmp_path / "fit.toml")
     assert fitted.human.model == "reactive" and fitted.operator.kind == "human"
-    assert '# human.model = "reactive" (chosen by' in (tmp_path / "fit.toml").read_text()
+    header = (tmp_path / "fit.toml").read_text()
+    assert '# human.model = "reactive" (chosen by' in header
+    # the interval over the points the score's noise cannot tell from the best holds the fit
+    assert 1 <= res["indistinguishable"] <= len(res["evaluations"]) and res["score_noise_sd"] >= 0
+    assert "reactive" in res["interval"]["human.model"]
+    if method == "tpe":
+        lo, hi = res["interval"]["human.reaction_time_s"]
+        assert lo <= res["fitted"]["human.reaction_time_s"] <= hi
+    assert f"{res['indistinguishable']} of {len(res['evaluations'])} points" in header
