@@ -39,6 +39,12 @@ class Tee:
         self.writer = writer
         self.memory = MemorySink()
 
+    @property
+    def block_interval_s(self) -> float | None:
+        """Rows in one block when there is no record to flush (see records.Sink); None: the
+        record's flush interval."""
+        return None if self.writer is not None else self.memory.block_interval_s
+
     def append(self, row: tuple[Any, ...]) -> None:
         if self.writer is not None:
             self.writer.append(row)

@@ -23,6 +23,7 @@ writer leaves.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import subprocess
@@ -162,6 +163,9 @@ class Sink(Protocol):
 
     A sink may also take a `RowBlock` at once with ``append_block(block)`` (the built-in sinks
     do); the compiled trial loop runs only for sinks that do, as it hands rows over in blocks.
+    It hands one over every ``record.flush_interval_s`` of trial time, or every
+    ``block_interval_s`` where the sink has that attribute (``math.inf``: one block at the end,
+    for a sink with nothing to flush).
     """
 
     def append(self, row: tuple[Any, ...]) -> None:
@@ -239,6 +243,8 @@ class RecordWriter:
 class NullSink:
     """A sink that keeps nothing (sweeps without --records)."""
 
+    block_interval_s = math.inf  # nothing to flush (see Sink)
+
     def append(self, row: tuple[Any, ...]) -> None:
         """Discard the row."""
 
@@ -254,6 +260,8 @@ class MemorySink:
 
     Blocks are kept as the loop handed them over, so that `to_record` reads their columns
     without making a tuple of each row (`rows` makes them when asked)."""
+
+    block_interval_s = math.inf  # nothing to flush: the rows in one block (see Sink)
 
     def __init__(self) -> None:
         self._parts: list[list[tuple[Any, ...]] | RowBlock] = []

@@ -430,9 +430,11 @@ static int tick(TrialObject *T)
     if (plant_command(&T->plant, t, jg, js) < 0) return -1;
     long long motion;
     if (operator_motions(T, &motion) < 0) return -1;
-    /* EventLog.note changes nothing on a tick without contact or token, after one without,
-     * outside a touch: skip it there (most ticks). */
-    if (s.contact || T->last_contact || T->in_touch || s.token || T->last_token) {
+    /* EventLog.note changes nothing on a tick without contact, after one without, outside
+     * a touch, with the token flag as on the last tick (none, or one held): skip it there
+     * (most ticks; a held prediction token lasts hundreds). The log's own last flags then
+     * stay what they were, which is what this tick's would have set them to. */
+    if (s.contact || T->last_contact || T->in_touch || s.token != T->last_token) {
         if (call_note(T, t, motion, &s, &r) < 0) return -1;
     }
     T->last_contact = s.contact;
