@@ -233,15 +233,17 @@ def measure(record: Record, warmup_motions: int) -> dict[str, float]:
     out["retract_fraction"] = _fraction(retracts)
     out["creep_fraction"] = _fraction(creeps)
     out["stop_spread_ticks"] = fixed_mean(spread) if len(spread) == 2 else math.nan
-    out.update(_late_approaches(record, ap, late))
-    out.update(_descriptive(record, ap))
+    travel = _token_travel(record, ap)
+    out.update(_late_approaches(ap, late, travel))
+    out.update(_descriptive(record, ap, travel))
     return out
 
 
-def _late_approaches(record: Record, ap: Approaches, late: np.ndarray) -> dict[str, float]:
+def _late_approaches(ap: Approaches, late: np.ndarray, travel: np.ndarray) -> dict[str, float]:
     """Of the legs after the warm-up: the share whose stop lies within one position bin of
     the median late stop of its wall, the share warned by a prediction token, and of the warned
-    ones the share that travelled a bin or more past the token's position."""
+    ones the share that travelled a bin or more past the token's position (`travel`: per leg,
+    from `_token_travel`)."""
     steady = []
     for d in (1, -1):
         legs = ap.side(d)
@@ -250,7 +252,7 @@ def _late_approaches(record: Record, ap: Approaches, late: np.ndarray) -> dict[s
             stops = ap.stop_ticks[legs].astype(float)
             steady.extend((np.abs(stops - float(np.median(stops))) <= HYSTERESIS_TICKS).tolist())
     legs = np.flatnonzero(late)
-    travel = _token_travel(record, ap)[legs]
+    travel = travel[legs]
     warned = travel[~np.isnan(travel)]
     return {
         "steady_stop_fraction": _fraction(steady),
@@ -259,8 +261,9 @@ def _late_approaches(record: Record, ap: Approaches, late: np.ndarray) -> dict[s
     }
 
 
-def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
-    """Tokens, spurious tokens, leg durations and pauses: the report's motion statistics."""
+def _descriptive(record: Record, ap: Approaches, travel: np.ndarray) -> dict[str, float]:
+    """Tokens, spurious tokens, leg durations and pauses: the report's motion statistics
+    (`travel`: per leg, from `_token_travel`)."""
     c = record.columns
     t = c["t_s"]
     s = record.summary or {}
@@ -281,7 +284,7 @@ def _descriptive(record: Record, ap: Approaches) -> dict[str, float]:
         ),
         "pause_fraction": _fraction(pauses),
         "pause_or_slow_fraction": _fraction([w for w in slowings if w is not None]),
-        "overshoot_ticks": _overshoot(record, ap),
+        "overshoot_ticks": _overshoot(travel),
     }
     out.update(_contact_learning(record, ap))
     out.update(_cues(record, ap))
@@ -302,18 +305,19 @@ def _token_travel(record: Record, ap: Approaches) -> np.ndarray:
     it heads for) to its stop; NaN for a leg without one."""
     pos = record.columns["shoulder_ticks"]
     out = np.full(len(ap.stop), np.nan)
+    tt = ap.token_ticks
+    heading = tt[~_leaving_half(record, ap, tt)]  # tick by tick, so once for them all
     for k in range(len(ap.stop)):
-        toks = ap.token_ticks[(ap.token_ticks >= ap.start[k]) & (ap.token_ticks <= ap.stop[k])]
-        toks = toks[~_leaving_half(record, ap, toks)]
+        toks = heading[(heading >= ap.start[k]) & (heading <= ap.stop[k])]
         if toks.size:
             out[k] = float(ap.direction[k] * (pos[ap.stop[k]] - pos[toks[0]]))
     return out
 
 
-def _overshoot(record: Record, ap: Approaches) -> float:
+def _overshoot(travel: np.ndarray) -> float:
     """Median over legs of the travel (ticks) from the first prediction token on the approach to
-    the stop: how far the arm goes after the token that turned it."""
-    travel = _token_travel(record, ap)
+    the stop (`travel`, from `_token_travel`): how far the arm goes after the token that turned
+    it."""
     travel = travel[~np.isnan(travel)]
     return float(np.median(travel)) if travel.size else math.nan
 
