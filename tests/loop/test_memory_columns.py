@@ -92,3 +92,18 @@ def test_rows_then_blocks_keep_their_order() -> None:
 
 def test_no_rows_give_empty_typed_columns() -> None:
     _same(MemorySink().to_record().columns, columns_from_rows([]))
+
+
+@compiled
+def test_a_sink_with_nothing_to_flush_gets_the_trial_in_one_block(tmp_path: Path) -> None:
+    """A MemorySink (block_interval_s = inf) gets the whole trial as one block, a sink without
+    that attribute one block per ``record.flush_interval_s`` of trial time: the same columns."""
+    cfg = with_values(Config(), {"trial.motions": 4, "seed": 3})
+    one = MemorySink()
+    simulate(cfg, sink=one, loop="compiled")
+    writer = RecordWriter(tmp_path / "r", record_meta(cfg, "sim"), cfg.record.flush_interval_s)
+    per_flush = Both(MemorySink(), writer)
+    simulate(cfg, sink=per_flush, loop="compiled")
+    sim_s = float(one.to_record().columns["t_s"][-1])
+    assert len(one._parts) == 1 and len(per_flush.memory._parts) >= sim_s - 1 > 5
+    _same(one.to_record().columns, per_flush.memory.to_record().columns)
