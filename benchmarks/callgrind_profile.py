@@ -48,17 +48,24 @@ def profile(tree: Path | None, motions: int, extra: list[str]) -> tuple[dict[str
         if done.returncode != 0:
             raise SystemExit(done.stderr.strip()[-800:])
         sim_s = float(json.loads(done.stdout.splitlines()[-1])["sim_time_s"])
-        ann = subprocess.run(
-            ["callgrind_annotate", "--inclusive=yes", "--threshold=100", out],
-            capture_output=True, text=True, check=True,
-        ).stdout  # fmt: skip
+        parts = inclusive(out, PATTERNS)
+    return parts, sim_s
+
+
+def inclusive(out: str, patterns: dict[str, str]) -> dict[str, int]:
+    """Instructions of the callgrind output `out` in all (``total``) and inclusive in the
+    function each of `patterns` matches (name -> regex on callgrind_annotate's line)."""
+    ann = subprocess.run(
+        ["callgrind_annotate", "--inclusive=yes", "--threshold=100", out],
+        capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
     total = re.search(r"([\d,]+) \S* *PROGRAM TOTALS", ann)
     assert total is not None, ann[:500]
     parts = {"total": int(total.group(1).replace(",", ""))}
-    for name, pattern in PATTERNS.items():
+    for name, pattern in patterns.items():
         lines = re.finditer(rf"^\s*([\d,]+) .*{pattern}", ann, re.M)
         parts[name] = max((int(m.group(1).replace(",", "")) for m in lines), default=0)
-    return parts, sim_s
+    return parts
 
 
 def main() -> int:

@@ -24,12 +24,13 @@ import argparse
 import json
 import os
 import pickle
-import re
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from callgrind_profile import inclusive  # this folder: the script's own, first on sys.path
 
 PATTERNS = {"physics": r"cpSpaceStep\.c:cpSpaceStep ", "trial": r"trial\.c:trial_run "}
 
@@ -74,17 +75,7 @@ def counted(tree: str | None, n: int) -> dict[str, int]:
         done = subprocess.run(cmd, env=env, cwd=tmp, capture_output=True, text=True, check=False)
         if done.returncode != 0:
             raise SystemExit(done.stderr.strip()[-800:])
-        ann = subprocess.run(
-            ["callgrind_annotate", "--inclusive=yes", "--threshold=100", out],
-            capture_output=True, text=True, check=True,
-        ).stdout  # fmt: skip
-    total = re.search(r"([\d,]+) \S* *PROGRAM TOTALS", ann)
-    assert total is not None, ann[:500]
-    parts = {"total": int(total.group(1).replace(",", ""))}
-    for name, pattern in PATTERNS.items():
-        lines = re.finditer(rf"^\s*([\d,]+) .*{pattern}", ann, re.M)
-        parts[name] = max((int(m.group(1).replace(",", "")) for m in lines), default=0)
-    return parts
+        return inclusive(out, PATTERNS)
 
 
 def main() -> None:
