@@ -20,6 +20,8 @@ SOURCES = (
     "kernel.c",
     "plant.c",
     "learn.c",
+    "lookahead.c",
+    "latency.c",
     "rows.c",
 )
 HEADERS = ("fasttick.h",)
