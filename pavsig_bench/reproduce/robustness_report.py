@@ -126,8 +126,10 @@ def write_report(
     figures: Sequence[Path],
     indicative: bool,
     failed: int = 0,
+    resumed: int = 0,
 ) -> Path:
-    """Write OUT/ROBUSTNESS.md; return its path."""
+    """Write OUT/ROBUSTNESS.md; return its path. `resumed` trials (of distinct points'
+    seeds) had finished before this run, so `wall_s` does not include them."""
     by_study = {s: sum(r.setting.study == s for r in results) for s in
                 ("one_at_a_time", "latin_hypercube", "hypotheses")}  # fmt: skip
     lines = [
@@ -138,7 +140,8 @@ def write_report(
         f"{by_study['latin_hypercube']} from a Latin hypercube, {by_study['hypotheses']} human "
         f"hypotheses; {seeds} seeds per condition and setting; {trials} trials "
         f"({len(plan.points)} distinct points: settings that leave a condition's configuration "
-        f"as it is share its trials) on {where} in {wall_s:.0f} s of wall time.",
+        f"as it is share its trials) on {where} in {wall_s:.0f} s of wall time"
+        + (f" (this run's; {resumed} trials had finished before it resumed)." if resumed else "."),
         "",
         "Each claim is judged at each setting by its registered rule on that setting's trials "
         f"(95 % stratified bootstrap over {seeds} seeds: with few seeds, many verdicts are "

@@ -99,7 +99,7 @@ def robustness(
     report = write_report(
         out, claims=claims, results=results, plan=p, seeds=n_seeds, wall_s=wall,
         where=executor.description, trials=sweep.n_trials, figures=figs, indicative=indicative,
-        failed=outcome.failed,
+        failed=outcome.failed, resumed=outcome.skipped,
     )  # fmt: skip
     data = summary_json(claims, results, indicative=indicative, wall_s=wall,
                         trials=sweep.n_trials)  # fmt: skip
