@@ -72,9 +72,10 @@ def test_a_rerun_resumes_and_runs_nothing(quick) -> None:
     assert strip == [ln for ln in after.splitlines() if "wall time" not in ln]
     # the wall time is the resumed run's alone, and the report says what it leaves out
     trials = json.loads(again.stdout)["trials"]
-    assert f"(this run's; {trials} trials had finished before it resumed)" in (
-        quick / "ROBUSTNESS.md"
-    ).read_text()
+    assert (
+        f"(this run's; {trials} trials had finished before it resumed)"
+        in (quick / "ROBUSTNESS.md").read_text()
+    )
 
 
 @pytest.mark.slow
