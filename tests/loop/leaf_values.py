@@ -120,6 +120,14 @@ CONTEXT: dict[str, dict[str, Any]] = {
         "automotion.reaction_delay_s": 0.3,
         "learner.position_trust": 0.0,
     },
+    # the goal horizon acts only on the horizon command semantics (goal_at_limit is default)
+    "plant.goal_horizon_s": {"motion.velocity_mode": "horizon"},
+    # the person's memory of legs shows only once more legs than it holds have passed
+    "human.memory_legs": {"operator.kind": "human", "trial.motions": 6},
+    # a touch is contacts apart by less than both separations: each one acts with the
+    # other wide (in a 3-motion trial the default touches are far apart on both)
+    "touches.separation_ticks": {"touches.separation_s": 5.0},
+    "touches.separation_s": {"touches.separation_ticks": 2000},
     "learner.gtd_alpha": {"learner.kind": "gtd"},
     "learner.gtd_beta": {"learner.kind": "gtd"},
     "signalling.direction_rule": {"learner.kind": "gtd"},
@@ -137,9 +145,18 @@ VALUES: dict[str, list[Any]] = {
     "sensors.contact_host_read_s": [0.004],
     "sensors.contact_threshold_adc": [1010],  # above the contact's 1000 counts
     "timing.stall_probability": [0.05],  # a few stalls in a few thousand loops otherwise
-    "human.pause_probability": [0.9],
+    # values at which a 3-motion trial of the person shows the leaf (nearer its default, or
+    # at the first candidate, the few decisions it takes there come out the same)
+    "human.pause_probability": [0.225],
+    "human.cue_repeat_s": [0.375],
+    "human.refractory_s": [0.3],
+    "human.timing_cv": [0.5],
+    "human.memory_legs": [1],
+    "human.attribution_fraction": [0.375],
+    "human.anticipation_fraction": [1.0],
+    "signalling.still_speed_units": [4],
     "human.miss_probability": [0.5],
-    "touches.separation_ticks": [400],
+    "touches.separation_ticks": [2000],
     "touches.separation_s": [5.0],
     "sensors.still_below_units": [0.0],  # noise on still joints too (2.5 rarely shows)
     "learner.gvf": ["tdrc"],  # a family kind, as learner.kind = gvf names one

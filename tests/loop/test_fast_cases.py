@@ -11,6 +11,7 @@ in tests/loop/leaf_values.py. Marked slow: about 25 s of CPU for the ~105 cases 
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -89,7 +90,16 @@ def test_both_loops_write_the_same_bytes(tmp_path: Path, name: str, baseline: An
     assert co_summary == py_summary
     path = name.split("=")[0]
     if path in leaves() and path not in NO_EFFECT:
-        assert [py_ticks, py_summary] != baseline(context(path)), f"{name} changes nothing"
+        base_ticks, base_summary = baseline(context(path))
+        acted = py_ticks != base_ticks or behaviour(py_summary) != behaviour(base_summary)
+        assert acted, f"{name} changes nothing but the config hash"
+
+
+def behaviour(summary: bytes) -> dict[str, Any]:
+    """summary.json without its config hash, which any leaf moves: what the trial did."""
+    out = json.loads(summary)
+    out.pop("config_hash")
+    return out
 
 
 def _config_strategy() -> st.SearchStrategy[dict[str, Any]]:
