@@ -98,8 +98,12 @@ def test_the_probe_runs_on_the_loop_the_run_takes(monkeypatch) -> None:
     assert loop == loop_of(Config()) == "compiled"
     learned = with_values(Config(), {"learner.lookahead_mode": "learned"})
     learned_reads, learned_loop = probe(learned)
-    assert learned_loop == loop_of(learned) == "python"
+    assert learned_loop == loop_of(learned) == "compiled"
     assert "learner.position_alpha" in learned_reads and "learner.position_alpha" not in reads
+    family = with_values(Config(), {"learner.kind": "tdrc"})  # no compiled twin
+    family_reads, family_loop = probe(family)
+    assert family_loop == loop_of(family) == "python"
+    assert "learner.beta" in family_reads and "learner.beta" not in reads
     for kind in ({}, HUMAN_GTD):
         cfg = with_values(Config(), kind)
         on_compiled = probe(cfg)[0]
