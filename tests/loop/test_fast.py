@@ -112,12 +112,12 @@ def test_a_leaf_the_compiled_loop_does_not_implement_sends_the_run_to_python(pat
 
 
 def test_a_key_the_compiled_loop_does_not_implement_sends_the_run_to_python() -> None:
-    """A leaf declared compiled = python (the family learners' step sizes) set off its
-    default takes the Python loop, and perf says which key; at its default it does not
-    (fail closed, not everything to Python)."""
+    """A leaf declared compiled = python (two of them, from the schema) set off its default
+    takes the Python loop, and perf says which key; at its default it does not (fail closed,
+    not everything to Python)."""
     c = cfg(**{"trial.motions": 1})
     assert fast.leaf_not_covered(c) is None
-    for key in ("learner.eta", "learner.zeta"):
+    for key in declared("python")[:2]:
         value = valid_values(key)[0]
         s = simulate(with_values(c, {key: value}))
         assert s["path"] == "python" and key in s["path_reason"]
